@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Idempotent set-up for `make demo` and `make test` on Debian 12:
+#   1. Debian packages: the engines (liggghts, yade) and the headless tools the tests use
+#      (chromium for the report test, libosmesa6 for off-screen pyvista rendering).
+#   2. A virtual environment at .venv with the workbench and its dependencies, including the
+#      pinned lammps and mpich wheels. Reinstalled only when pyproject.toml changes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DEB_PACKAGES=(liggghts yade chromium libosmesa6)
+missing=()
+for pkg in "${DEB_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if ((${#missing[@]})); then
+    if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null; then
+        echo "setup: installing Debian packages: ${missing[*]}"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        # --no-install-recommends: liggghts otherwise pulls in ParaView and hundreds of packages.
+        apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    else
+        echo "setup: missing Debian packages: ${missing[*]}" >&2
+        echo "setup: install them with: sudo apt-get install --no-install-recommends ${missing[*]}" >&2
+        echo "setup: carrying on; the workbench will use the engines it finds (see: workbench doctor)" >&2
+    fi
+fi
+
+PYTHON=${PYTHON:-python3}
+if [[ ! -x .venv/bin/python ]]; then
+    echo "setup: creating .venv with $($PYTHON --version)"
+    "$PYTHON" -m venv .venv
+fi
+stamp=.venv/.workbench-installed
+want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+if [[ ! -f $stamp || $(cat "$stamp") != "$want" ]]; then
+    echo "setup: installing the workbench and its dependencies into .venv"
+    .venv/bin/python -m pip install -q --upgrade pip
+    .venv/bin/python -m pip install -q -e ".[test]"
+    echo "$want" > "$stamp"
+fi

@@ -1,0 +1,399 @@
+"""The engine-neutral scenario: what every engine is told to simulate.
+
+A :class:`Scenario` is frozen, validated when built, and in SI units. Engines translate it into
+their own input; nothing engine-specific lives here. Its canonical JSON form (floats written
+exactly, infinities as the string ``"inf"``) is part of the identity of a run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from .errors import InputError
+
+Vector = tuple[float, float, float]
+
+NORMAL_MODELS = ("hertz", "hooke")
+DAMPING_LAWS = ("standard", "clamp_corrected")
+
+
+def _vector(name: str, value: Sequence[float]) -> Vector:
+    try:
+        vec = tuple(float(v) for v in value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(name, value, "a vector of three finite numbers") from exc
+    if len(vec) != 3 or not all(math.isfinite(v) for v in vec):
+        raise InputError(name, value, "a vector of three finite numbers")
+    return vec  # type: ignore[return-value]
+
+
+def _unit(name: str, value: Sequence[float]) -> Vector:
+    vec = _vector(name, value)
+    norm = math.sqrt(sum(v * v for v in vec))
+    if norm == 0.0:
+        raise InputError(name, value, "a non-zero direction")
+    return tuple(v / norm for v in vec)  # type: ignore[return-value]
+
+
+def _positive(name: str, value: float, *, allow_inf: bool = False) -> float:
+    value = float(value)
+    if not (value > 0.0) or (math.isinf(value) and not allow_inf) or math.isnan(value):
+        allowed = "a positive number (inf allowed)" if allow_inf else "a positive finite number"
+        raise InputError(name, value, allowed)
+    return value
+
+
+def _in_range(name: str, value: float, low: float, high: float, *, low_open=False,
+              high_open=False) -> float:
+    value = float(value)
+    ok_low = value > low if low_open else value >= low
+    ok_high = value < high if high_open else value <= high
+    if not (ok_low and ok_high) or math.isnan(value):
+        lb = "(" if low_open else "["
+        rb = ")" if high_open else "]"
+        raise InputError(name, value, f"a number in {lb}{low:g}, {high:g}{rb}")
+    return value
+
+
+@dataclass(frozen=True)
+class Material:
+    """An elastic material. ``youngs_modulus_Pa = inf`` is a rigid body (walls only)."""
+
+    name: str
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+
+    def __post_init__(self) -> None:
+        _positive(f"material {self.name}: youngs_modulus_Pa", self.youngs_modulus_Pa,
+                  allow_inf=True)
+        _in_range(f"material {self.name}: poisson_ratio", self.poisson_ratio, -1.0, 0.5,
+                  low_open=True, high_open=True)
+
+    @property
+    def rigid(self) -> bool:
+        return math.isinf(self.youngs_modulus_Pa)
+
+    @property
+    def shear_modulus_Pa(self) -> float:
+        return self.youngs_modulus_Pa / (2.0 * (1.0 + self.poisson_ratio))
+
+
+@dataclass(frozen=True)
+class Sphere:
+    id: int
+    position_m: Vector
+    radius_m: float
+    density_kg_m3: float
+    material: str
+    velocity_m_s: Vector = (0.0, 0.0, 0.0)
+    angular_velocity_rad_s: Vector = (0.0, 0.0, 0.0)
+    fixed: bool = False
+
+    def __post_init__(self) -> None:
+        if int(self.id) < 1:
+            raise InputError("sphere id", self.id, "an integer >= 1")
+        object.__setattr__(self, "position_m", _vector(f"sphere {self.id}: position_m",
+                                                       self.position_m))
+        object.__setattr__(self, "velocity_m_s", _vector(f"sphere {self.id}: velocity_m_s",
+                                                         self.velocity_m_s))
+        object.__setattr__(self, "angular_velocity_rad_s",
+                           _vector(f"sphere {self.id}: angular_velocity_rad_s",
+                                   self.angular_velocity_rad_s))
+        _positive("radius_m", self.radius_m)
+        _positive("density_kg_m3", self.density_kg_m3)
+
+    @property
+    def mass_kg(self) -> float:
+        return 4.0 / 3.0 * math.pi * self.radius_m**3 * self.density_kg_m3
+
+    @property
+    def inertia_kg_m2(self) -> float:
+        return 0.4 * self.mass_kg * self.radius_m**2
+
+
+@dataclass(frozen=True)
+class Wall:
+    """An infinite plane through ``point_m``; ``normal`` points to the side the spheres live on.
+
+    Walls carry negative ids (-1, -2, ...) in the contact tables.
+    """
+
+    id: int
+    point_m: Vector
+    normal: Vector
+    material: str
+
+    def __post_init__(self) -> None:
+        if int(self.id) > -1:
+            raise InputError("wall id", self.id, "a negative integer")
+        object.__setattr__(self, "point_m", _vector(f"wall {self.id}: point_m", self.point_m))
+        object.__setattr__(self, "normal", _unit(f"wall {self.id}: normal", self.normal))
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """The particle contact law, the same for sphere–sphere and sphere–wall contacts.
+
+    Hertz: F_n = 4/3 E* sqrt(R*) delta^(3/2), Mindlin k_t = 8 G* sqrt(R* delta).
+    Hooke: F_n = k_n delta with ``normal_stiffness_N_m``, k_t = k_n.
+    Damping from ``restitution`` by ``damping_law`` (DESIGN.md): ``standard`` uses
+    zeta(e) = -ln e / sqrt(pi^2 + ln^2 e); ``clamp_corrected`` the zeta* that makes a clamped
+    contact rebound with exactly e. ``tension_at_separation`` lets the damping force pull.
+    """
+
+    normal_model: Literal["hertz", "hooke"] = "hertz"
+    restitution: float = 1.0
+    friction: float = 0.0
+    rolling_friction: float = 0.0
+    tension_at_separation: bool = False
+    damping_law: Literal["standard", "clamp_corrected"] = "clamp_corrected"
+    normal_stiffness_N_m: float | None = None
+    tangential_damping: bool = True
+
+    def __post_init__(self) -> None:
+        if self.normal_model not in NORMAL_MODELS:
+            raise InputError("normal_model", self.normal_model, f"one of {NORMAL_MODELS}")
+        if self.damping_law not in DAMPING_LAWS:
+            raise InputError("damping_law", self.damping_law, f"one of {DAMPING_LAWS}")
+        _in_range("restitution", self.restitution, 0.0, 1.0, low_open=True)
+        _in_range("friction", self.friction, 0.0, math.inf, high_open=True)
+        _in_range("rolling_friction", self.rolling_friction, 0.0, math.inf, high_open=True)
+        if self.normal_model == "hooke":
+            if self.normal_stiffness_N_m is None:
+                raise InputError("normal_stiffness_N_m", None,
+                                 "a positive number (required by normal_model=hooke)")
+            _positive("normal_stiffness_N_m", self.normal_stiffness_N_m)
+        if self.damping_law == "clamp_corrected" and self.tension_at_separation:
+            raise InputError("damping_law", self.damping_law,
+                             "'standard' when tension_at_separation=true (clamp_corrected "
+                             "corrects for a clamped force, so it needs "
+                             "tension_at_separation=false)")
+
+
+@dataclass(frozen=True)
+class BondMaterial:
+    """Parallel-bond beam (Potyondy & Cundall 2004) shared by all bonds of a scenario.
+
+    The bond radius is R̄ = ``radius_ratio`` · min(R_i, R_j); stiffness per area
+    k̄_n = E_b / L_b, k̄_s = G_b / L_b with L_b the initial centre distance.
+    """
+
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+    tensile_strength_Pa: float
+    shear_strength_Pa: float
+    radius_ratio: float = 1.0
+
+    def __post_init__(self) -> None:
+        _positive("bond_youngs_modulus_Pa", self.youngs_modulus_Pa)
+        _in_range("bond_poisson_ratio", self.poisson_ratio, -1.0, 0.5, low_open=True,
+                  high_open=True)
+        _positive("bond_tensile_strength_Pa", self.tensile_strength_Pa, allow_inf=True)
+        _positive("bond_shear_strength_Pa", self.shear_strength_Pa, allow_inf=True)
+        _in_range("bond_radius_ratio", self.radius_ratio, 0.0, 1.0, low_open=True)
+
+    @property
+    def shear_modulus_Pa(self) -> float:
+        return self.youngs_modulus_Pa / (2.0 * (1.0 + self.poisson_ratio))
+
+
+@dataclass(frozen=True)
+class Bond:
+    i: int
+    j: int
+
+
+@dataclass(frozen=True)
+class Load:
+    """An applied force on one sphere: direction times a piecewise-linear magnitude.
+
+    Between the points (``times_s``, ``forces_N``) the magnitude is interpolated linearly;
+    before the first point it is the first value, after the last point the last segment is
+    extended (so a final ramp keeps ramping).
+    """
+
+    sphere_id: int
+    direction: Vector
+    times_s: tuple[float, ...]
+    forces_N: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "direction", _unit("load direction", self.direction))
+        times = tuple(float(t) for t in self.times_s)
+        forces = tuple(float(f) for f in self.forces_N)
+        if len(times) < 1 or len(times) != len(forces):
+            raise InputError("load times_s/forces_N", (times, forces),
+                             "two sequences of the same non-zero length")
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise InputError("load times_s", times, "strictly increasing times")
+        if not all(math.isfinite(v) for v in times + forces):
+            raise InputError("load", (times, forces), "finite numbers")
+        object.__setattr__(self, "times_s", times)
+        object.__setattr__(self, "forces_N", forces)
+
+    def magnitude_N(self, t_s: float) -> float:
+        times, forces = self.times_s, self.forces_N
+        if len(times) == 1 or t_s <= times[0]:
+            return forces[0]
+        for k in range(1, len(times)):
+            if t_s <= times[k] or k == len(times) - 1:
+                slope = (forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
+                return forces[k - 1] + slope * (t_s - times[k - 1])
+        raise AssertionError("unreachable")
+
+
+@dataclass(frozen=True)
+class Capillary:
+    """Liquid bridge (Willett et al. 2000 force, Lian et al. 1993 rupture distance)."""
+
+    volume_m3: float
+    surface_tension_N_m: float
+    contact_angle_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything an engine needs to run one simulation, in SI units.
+
+    ``output_every`` is the number of time steps between output rows. ``max_overlap_m`` is the
+    largest overlap the case expects (it sets the Hertz stiffness in the critical time step).
+    ``local_damping`` is Cundall's non-viscous global damping coefficient (0 = none).
+    """
+
+    name: str
+    spheres: tuple[Sphere, ...]
+    materials: tuple[Material, ...]
+    contact: ContactLaw
+    dt_s: float
+    duration_s: float
+    output_every: int = 1
+    walls: tuple[Wall, ...] = ()
+    gravity_m_s2: Vector = (0.0, 0.0, 0.0)
+    bonds: tuple[Bond, ...] = ()
+    bond_material: BondMaterial | None = None
+    loads: tuple[Load, ...] = ()
+    capillary: Capillary | None = None
+    local_damping: float = 0.0
+    max_overlap_m: float | None = None
+    force_dt: bool = False
+    labels: tuple[tuple[str, str], ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if not self.spheres:
+            raise InputError("spheres", (), "at least one sphere")
+        names = [m.name for m in self.materials]
+        if len(set(names)) != len(names):
+            raise InputError("materials", names, "unique material names")
+        ids = [s.id for s in self.spheres]
+        if len(set(ids)) != len(ids):
+            raise InputError("sphere ids", ids, "unique ids")
+        for s in self.spheres:
+            if s.material not in names:
+                raise InputError(f"sphere {s.id}: material", s.material, f"one of {names}")
+            if self.material(s.material).rigid:
+                raise InputError(f"sphere {s.id}: material", s.material,
+                                 "a material with finite youngs_modulus_Pa (only walls may be "
+                                 "rigid)")
+        for w in self.walls:
+            if w.material not in names:
+                raise InputError(f"wall {w.id}: material", w.material, f"one of {names}")
+        idset = set(ids)
+        for b in self.bonds:
+            if b.i not in idset or b.j not in idset or b.i == b.j:
+                raise InputError("bond", (b.i, b.j), "two different existing sphere ids")
+        if self.bonds and self.bond_material is None:
+            raise InputError("bond_material", None, "a BondMaterial when bonds are given")
+        for ld in self.loads:
+            if ld.sphere_id not in idset:
+                raise InputError("load sphere_id", ld.sphere_id, f"one of the sphere ids {ids}")
+        _positive("dt_s", self.dt_s)
+        _positive("duration_s", self.duration_s)
+        if int(self.output_every) < 1:
+            raise InputError("output_every", self.output_every, "an integer >= 1")
+        object.__setattr__(self, "gravity_m_s2", _vector("gravity_m_s2", self.gravity_m_s2))
+        _in_range("local_damping", self.local_damping, 0.0, 1.0, high_open=True)
+
+    # --- lookups -------------------------------------------------------------------------
+    def material(self, name: str) -> Material:
+        for m in self.materials:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def sphere(self, sphere_id: int) -> Sphere:
+        for s in self.spheres:
+            if s.id == sphere_id:
+                return s
+        raise KeyError(sphere_id)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of time steps: the duration rounded to the nearest whole step."""
+        return max(1, round(self.duration_s / self.dt_s))
+
+    # --- canonical form ------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        return _encode(dataclasses.asdict(self))
+
+    def canonical_json(self) -> str:
+        """JSON with sorted keys and exact floats (repr), used for hashing and storage."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Scenario:
+        d = _decode(data)
+        return cls(
+            name=d["name"],
+            spheres=tuple(Sphere(**s) for s in d["spheres"]),
+            materials=tuple(Material(**m) for m in d["materials"]),
+            contact=ContactLaw(**d["contact"]),
+            dt_s=d["dt_s"],
+            duration_s=d["duration_s"],
+            output_every=d["output_every"],
+            walls=tuple(Wall(**w) for w in d["walls"]),
+            gravity_m_s2=tuple(d["gravity_m_s2"]),
+            bonds=tuple(Bond(**b) for b in d["bonds"]),
+            bond_material=BondMaterial(**d["bond_material"]) if d["bond_material"] else None,
+            loads=tuple(Load(**ld) for ld in d["loads"]),
+            capillary=Capillary(**d["capillary"]) if d["capillary"] else None,
+            local_damping=d["local_damping"],
+            max_overlap_m=d["max_overlap_m"],
+            force_dt=d["force_dt"],
+            labels=tuple(tuple(p) for p in d["labels"]),
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> Scenario:
+        return cls.from_dict(json.loads(text))
+
+
+def _encode(obj: Any) -> Any:
+    """Make a structure strict-JSON safe: infinities become the strings "inf"/"-inf"."""
+    if isinstance(obj, float):
+        if math.isinf(obj):
+            return "inf" if obj > 0 else "-inf"
+        if math.isnan(obj):
+            return None
+        return obj
+    if isinstance(obj, dict):
+        return {k: _encode(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_encode(v) for v in obj]
+    return obj
+
+
+def _decode(obj: Any) -> Any:
+    if obj == "inf":
+        return math.inf
+    if obj == "-inf":
+        return -math.inf
+    if isinstance(obj, dict):
+        return {k: _decode(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_decode(v) for v in obj]
+    return obj
