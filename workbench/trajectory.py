@@ -88,10 +88,17 @@ class Trajectory:
         return p[p["id"] == sphere_id].sort_values("t_s").reset_index(drop=True)
 
     def non_finite_columns(self) -> list[str]:
+        """Columns holding NaN or infinity. An energy column that is NaN throughout is a
+        quantity the engine does not provide (e.g. elastic energy), not a blow-up."""
         bad = []
         for name in ("particles", "contacts", "energy"):
             df = getattr(self, name)
             for c in df.columns:
-                if df[c].dtype.kind == "f" and not np.isfinite(df[c].to_numpy()).all():
+                if df[c].dtype.kind != "f":
+                    continue
+                values = df[c].to_numpy()
+                if name == "energy" and c != "t_s" and np.isnan(values).all():
+                    continue
+                if not np.isfinite(values).all():
                     bad.append(f"{name}.{c}")
         return bad

@@ -1,0 +1,1 @@
+"""Jinja2 input templates, one folder per external engine (shipped as workbench.templates)."""

@@ -1,0 +1,749 @@
+"""LIGGGHTS-PUBLIC 3.8 adapter (Debian package ``liggghts``, command ``liggghts``).
+
+How a :class:`~workbench.scenario.Scenario` is expressed (engines.md §2, §5, §7):
+
+* ``units si`` + ``hard_particles yes`` (LIGGGHTS refuses E > 1e9 Pa without it), ``atom_style
+  granular``, ``atom_modify map array``, ``communicate single vel yes``, ``newton off``,
+  ``neigh_modify delay 0``, ``boundary m m m`` (shrink-wrapped: no sphere is ever outside the box,
+  so a blow-up shows as energy growth or non-finite numbers, never as silently lost atoms; lost
+  atoms are an error anyway, ``thermo_modify lost error``). Spheres come from a data file (ids,
+  types, diameters, densities, positions, velocities and angular velocities), so the input scales
+  to thousands of spheres.
+* Materials per atom type with ``fix property/global``. Hertz: one type per sphere material plus
+  one type per wall material; LIGGGHTS mixes Y* = 1/((1-nu_i^2)/Y_i + (1-nu_j^2)/Y_j) and
+  G* = 1/(2(2-nu_i)(1+nu_i)/Y_i + 2(2-nu_j)(1+nu_j)/Y_j) exactly, so a finite wall material is
+  given as it is. A rigid wall (E = inf) is a wall type with E_w = ``RIGID_WALL_FACTOR`` x the
+  largest sphere E: the wall's compliance is then below half an ulp of the sphere's, and Y*, G*
+  round to exactly E/(1-nu^2) and G/(2-nu) in double precision (a factor 1e6, which engines.md
+  measured within 0.0014 %, would leave a relative error of 1e-6).
+* Hertz damping: LIGGGHTS derives beta = ln e / sqrt(ln^2 e + pi^2) from ``coefficientRestitution``
+  (the standard law) and gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), so the engine is given
+  e_engine = ``engine_restitution(damping_ratio(e, law))`` (for ``standard`` exactly e).
+  LIGGGHTS refuses e_engine <= 0.05; e = 1 gives beta = 0 (no damping).
+* Hooke with a given k_n: ``model hooke/stiffness`` with ``kn``, ``kt`` = k_n and ``gamman`` =
+  ``gammat`` = 2 zeta sqrt(k_n / m*) per type pair (LIGGGHTS multiplies gamma by the contact's
+  m*, so c_n = 2 zeta sqrt(m* k_n)). m* must then be a property of the type pair: spheres get one
+  type per (material, mass, fixed) class; a wall contact has m* = m_i, a contact with a fixed
+  sphere m* = m of the moving one.
+* ``tension_at_separation=false`` -> ``limitForce on`` on the pair style and on every wall;
+  ``tangential_damping`` -> ``tangential_damping on|off``; rolling resistance ->
+  ``rolling_friction epsd2`` (k_r = k_t R*^2, torque capped at mu_r R* F_n) on both.
+* Walls: ``fix wall/gran ... primitive type T xplane|yplane|zplane c``, one per wall. A primitive
+  plane acts on both of its sides, so every sphere must start on the side its normal points to.
+  Walls that are not axis-aligned are unsupported (no mesh walls here).
+* Fixed spheres: ``fix freeze`` (force and torque zeroed every step, never integrated, velocity
+  set to zero); LIGGGHTS' pair style then treats them as infinitely heavy (meff = mass of the
+  moving partner), like a wall.
+* Gravity: ``fix gravity``; loads: ``fix addforce`` with equal-style variables, the piecewise-linear
+  magnitude written as f0 + sum_k (s_k - s_{k-1}) (t > t_{k-1}) (t - t_{k-1}) with t = step*dt,
+  which is :meth:`Load.magnitude_N` exactly (constant before the first point, last slope extended).
+* Output: ``dump custom`` every ``output_every`` steps with 17 significant digits, sorted by id,
+  plus a ``write_dump`` of the last step when it is not a multiple of ``output_every``. A dump is
+  written at the end of a step, after the forces of the new positions and the second velocity
+  half-step, so x, v, omega and f of a row are all at t = step*dt. The force is ``fix
+  store/force`` placed after the walls and before gravity, loads and freeze: the contact force
+  (pair + walls) only, also for fixed spheres.
+
+Unsupported (``supports`` says why): bonds, local damping, capillary bridges, non-axis-aligned
+walls, spheres behind a wall, materials outside LIGGGHTS' sanity limits (E >= 5e6 Pa, nu in
+[0, 0.5]), a restitution whose engine value is <= 0.05 or overdamped (Hertz).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.resources
+import math
+import re
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+import numpy as np
+import pandas as pd
+
+from .. import damping
+from ..errors import EngineRunError, ParseError, UnstableRun
+from ..scenario import Scenario
+from ..trajectory import Trajectory
+from .base import (
+    Engine,
+    InputBundle,
+    RunRecord,
+    Support,
+    output_tail,
+    scenario_file,
+)
+
+ENTRY_FILE = "in.liggghts"
+DATA_FILE = "spheres.data"
+DUMP_FILE = "particles.dump"
+FINAL_DUMP_FILE = "final.dump"
+LOG_FILE = "log.liggghts"
+
+#: E_w / max(E_sphere) for a rigid wall: (1 - nu_w^2)/E_w is then < 2e-18 of (1 - nu^2)/E, far
+#: below half an ulp (1.1e-16), so LIGGGHTS' mixed Y* and G* are exactly the rigid-wall values.
+RIGID_WALL_FACTOR = 1e18
+#: LIGGGHTS' own sanity limits in SI (src/global_properties.cpp).
+MIN_YOUNGS_MODULUS_PA = 5e6
+MIN_RESTITUTION = 0.05
+#: peratomtypepair tables grow as n^2; Hooke needs one type per (material, mass, fixed) class.
+MAX_TYPES = 64
+#: All-pairs overlap evaluation (energy table) up to this many spheres, a k-d tree beyond.
+ALL_PAIRS_LIMIT = 64
+
+VERSION_RE = re.compile(r"LIGGGHTS \(Version (LIGGGHTS-\S+ [0-9][0-9.]*)")
+#: Error lines that mean a numerical blow-up rather than bad input.
+UNSTABLE_RE = re.compile(r"Lost atoms|unstable|Non-numeric|Out of range atoms|"
+                         r"Too many neighbor bins|Domain too large", re.IGNORECASE)
+AXES = ("x", "y", "z")
+DUMP_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
+                "f_contact_force[1]", "f_contact_force[2]", "f_contact_force[3]")
+PARTICLE_FROM_DUMP = {"x": "x_m", "y": "y_m", "z": "z_m", "vx": "vx_m_s", "vy": "vy_m_s",
+                      "vz": "vz_m_s", "omegax": "wx_rad_s", "omegay": "wy_rad_s",
+                      "omegaz": "wz_rad_s", "f_contact_force[1]": "fx_N",
+                      "f_contact_force[2]": "fy_N", "f_contact_force[3]": "fz_N"}
+
+
+class Unsupported(Exception):
+    """Raised while planning a scenario LIGGGHTS cannot express; the message is the reason."""
+
+
+# --- formatting: typed numbers only ----------------------------------------------------------
+def num(value: object) -> str:
+    """A finite float in Python's shortest exact form (repr), or an int; never a string."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise TypeError(f"template value must be a number, got {value!r}")
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"template value must be finite, got {value!r}")
+    return repr(value)
+
+
+def on_off(flag: bool) -> str:
+    return "on" if flag else "off"
+
+
+# --- the plan: everything render, supports and native_parameters share -----------------------
+@dataclass(frozen=True)
+class AtomType:
+    index: int
+    label: str
+    youngs_Pa: float
+    poisson: float
+    role: str  # "sphere" | "wall"
+    mass_kg: float | None = None  # Hooke classes only
+    fixed: bool = False
+
+
+@dataclass(frozen=True)
+class WallPlan:
+    id: int
+    type: int
+    plane: str
+    coord: float
+    side: str
+
+
+@dataclass(frozen=True)
+class Plan:
+    types: tuple[AtomType, ...]
+    sphere_types: tuple[int, ...]  # per scenario sphere, in order
+    walls: tuple[WallPlan, ...]
+    zeta: float
+    e_engine: float | None  # Hertz only
+    kn: float | None  # Hooke only
+    gamman: tuple[tuple[float, ...], ...] | None  # Hooke only, per type pair (1/s)
+
+
+def _wall_plane(wall) -> tuple[str, int, float]:
+    """The axis, sign and coordinate of an axis-aligned wall, else Unsupported."""
+    n = wall.normal
+    for k, axis in enumerate(AXES):
+        others = [abs(n[j]) for j in range(3) if j != k]
+        if abs(abs(n[k]) - 1.0) <= 1e-12 and max(others) <= 1e-12:
+            return f"{axis}plane", (1 if n[k] > 0 else -1), float(wall.point_m[k])
+    raise Unsupported(f"wall {wall.id} has normal {n}, which is not axis-aligned; LIGGGHTS "
+                      "primitive walls are xplane/yplane/zplane only (mesh walls are not "
+                      "implemented in this adapter)")
+
+
+def _effective_mass(m_i: float, fixed_i: bool, m_j: float | None, fixed_j: bool) -> float:
+    """LIGGGHTS' meff: m_i for a wall (m_j None), the moving partner's mass for a frozen one."""
+    if m_j is None:
+        return m_i
+    if fixed_i and not fixed_j:
+        return m_j
+    if fixed_j and not fixed_i:
+        return m_i
+    return m_i * m_j / (m_i + m_j)
+
+
+def plan(scenario: Scenario) -> Plan:
+    """Map the scenario onto atom types and LIGGGHTS parameters, or raise Unsupported."""
+    if scenario.bonds or scenario.bond_material is not None:
+        raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no breakable bond model (only bond_style "
+                          "harmonic, central and unbreakable)")
+    if scenario.capillary is not None:
+        raise Unsupported("LIGGGHTS' capillary model (cohesion easo/capillary/viscous) is the "
+                          "Soulie et al. law, not the Willett law of the scenario")
+    if scenario.local_damping > 0.0:
+        raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no Cundall local (non-viscous) damping; "
+                          "fix viscous is a velocity-proportional drag, a different model")
+    law = scenario.contact
+    hertz = law.normal_model == "hertz"
+    zeta = damping.damping_ratio(law.restitution, law.damping_law)
+
+    # sphere types
+    types: list[AtomType] = []
+    keys: dict[tuple, int] = {}
+    sphere_types = []
+    for s in scenario.spheres:
+        mat = scenario.material(s.material)
+        key = (s.material,) if hertz else (s.material, s.mass_kg, s.fixed)
+        if key not in keys:
+            keys[key] = len(types) + 1
+            label = (f"sphere material {s.material}" if hertz else
+                     f"sphere material {s.material}, mass {s.mass_kg!r} kg"
+                     + (", fixed" if s.fixed else ""))
+            types.append(AtomType(len(types) + 1, label, mat.youngs_modulus_Pa,
+                                  mat.poisson_ratio, "sphere",
+                                  None if hertz else s.mass_kg, s.fixed))
+        sphere_types.append(keys[key])
+    e_max = max(t.youngs_Pa for t in types)
+    # wall types, one per wall material
+    wall_keys: dict[str, int] = {}
+    walls = []
+    for w in scenario.walls:
+        plane, sign, coord = _wall_plane(w)
+        k = AXES.index(plane[0])
+        for s in scenario.spheres:
+            if (s.position_m[k] - coord) * sign <= 0.0:
+                raise Unsupported(f"sphere {s.id} starts on the back side of wall {w.id}; a "
+                                  "LIGGGHTS primitive wall acts on both sides, so it would push "
+                                  "the sphere the other way")
+        if w.material not in wall_keys:
+            mat = scenario.material(w.material)
+            if mat.rigid:
+                nu = mat.poisson_ratio if 0.0 <= mat.poisson_ratio <= 0.5 else 0.0
+                types.append(AtomType(len(types) + 1, f"rigid wall material {w.material} "
+                                      f"(E_w = {RIGID_WALL_FACTOR:g} x max sphere E)",
+                                      RIGID_WALL_FACTOR * e_max, nu, "wall"))
+            else:
+                types.append(AtomType(len(types) + 1, f"wall material {w.material}",
+                                      mat.youngs_modulus_Pa, mat.poisson_ratio, "wall"))
+            wall_keys[w.material] = len(types)
+        walls.append(WallPlan(w.id, wall_keys[w.material], plane, coord,
+                              "+" + plane[0] if sign > 0 else "-" + plane[0]))
+    if len(types) > MAX_TYPES:
+        raise Unsupported(f"the scenario needs {len(types)} LIGGGHTS atom types (Hooke damping "
+                          "is per type pair, so one type per sphere mass class); at most "
+                          f"{MAX_TYPES} are supported")
+
+    e_engine = kn = gamman = None
+    if hertz:
+        for t in types:
+            if t.youngs_Pa < MIN_YOUNGS_MODULUS_PA:
+                raise Unsupported(f"{t.label}: E = {t.youngs_Pa:g} Pa is below LIGGGHTS' "
+                                  f"limit youngsModulus >= {MIN_YOUNGS_MODULUS_PA:g} Pa (SI)")
+            if not 0.0 <= t.poisson <= 0.5:
+                raise Unsupported(f"{t.label}: nu = {t.poisson:g} is outside LIGGGHTS' limit "
+                                  "0 <= poissonsRatio <= 0.5")
+        if law.damping_law == "standard":
+            e_engine = law.restitution
+        else:
+            e_engine = damping.engine_restitution(zeta)
+        if e_engine is None:
+            raise Unsupported(f"restitution {law.restitution!r} with damping_law="
+                              f"{law.damping_law} needs an overdamped contact (zeta = "
+                              f"{zeta:.6g} >= 1), which no coefficientRestitution expresses")
+        if not MIN_RESTITUTION < e_engine <= 1.0:
+            clamped_min = damping.clamped_restitution(
+                damping.zeta_standard(math.nextafter(MIN_RESTITUTION, 1.0)))
+            raise Unsupported(
+                f"restitution {law.restitution!r} ({law.damping_law}) needs "
+                f"coefficientRestitution = {e_engine:.6g}, but LIGGGHTS requires "
+                f"{MIN_RESTITUTION} < coefficientRestitution <= 1 (with a clamped force it "
+                f"cannot express a restitution below {clamped_min:.4f})")
+    else:
+        kn = float(law.normal_stiffness_N_m)
+        masses = [(t.mass_kg, t.fixed) if t.role == "sphere" else (None, False) for t in types]
+        rows = []
+        for mi, fi in masses:
+            row = []
+            for mj, fj in masses:
+                if mi is None and mj is None:  # wall-wall: never in contact
+                    row.append(0.0)
+                    continue
+                if mi is None:
+                    meff = _effective_mass(mj, fj, None, False)
+                else:
+                    meff = _effective_mass(mi, fi, mj, fj)
+                row.append(2.0 * zeta * math.sqrt(kn / meff))
+            rows.append(tuple(row))
+        gamman = tuple(rows)
+    return Plan(tuple(types), tuple(sphere_types), tuple(walls), zeta, e_engine, kn, gamman)
+
+
+# --- templates -------------------------------------------------------------------------------
+def _template_dir():
+    try:
+        return importlib.resources.files("workbench.templates") / "liggghts"
+    except ModuleNotFoundError:
+        # Source checkout without an install: templates/ sits next to workbench/.
+        return Path(__file__).resolve().parents[2] / "templates" / "liggghts"
+
+
+def _environment() -> jinja2.Environment:
+    folder = _template_dir()
+
+    def load(name: str):
+        path = folder / name
+        return path.read_text(), str(path), lambda: True
+
+    loader = jinja2.FunctionLoader(load)
+    return jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
+                              autoescape=False, trim_blocks=True, lstrip_blocks=True,
+                              keep_trailing_newline=True)
+
+
+def template_text() -> dict[str, str]:
+    """The template sources (part of a run's identity)."""
+    folder = _template_dir()
+    return {p.name: p.read_text() for p in sorted(folder.iterdir(), key=lambda p: p.name)
+            if p.name.endswith(".j2")}
+
+
+def _matrix(n: int, value: float) -> list[list[str]]:
+    return [[num(value)] * n for _ in range(n)]
+
+
+def _load_expression(load) -> str:
+    """Load.magnitude_N as a LIGGGHTS equal-style formula of v_t (hinge functions)."""
+    times, forces = load.times_s, load.forces_N
+    terms = [f"({num(forces[0])})"]
+    prev_slope = 0.0
+    for k in range(1, len(times)):
+        slope = (forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
+        ds = slope - prev_slope
+        if ds != 0.0:
+            t0 = num(times[k - 1])
+            terms.append(f"({num(ds)})*(v_t>({t0}))*(v_t-({t0}))")
+        prev_slope = slope
+    return "+".join(terms)
+
+
+class LiggghtsEngine(Engine):
+    name = "liggghts"
+    executable_names = ("liggghts",)
+    install_hint = "install it with: apt-get install --no-install-recommends liggghts"
+    # LIGGGHTS prints "ERROR: ..." and "ERROR on proc N: ..." (sometimes garbled, with a
+    # trailing junk line); a missing input file only gives Open MPI's MPI_ABORT banner.
+    error_markers = (r"ORTE_ERROR_LOG", r"MPI_ABORT was invoked", r"ERROR",
+                     r"^Traceback \(most recent call last\)")
+    default_timeout_s = 1800.0
+
+    # --- detection ---------------------------------------------------------------------------
+    def _detect_version(self, exe: str) -> str:
+        out = subprocess.run([exe, "-h"], stdin=subprocess.DEVNULL, capture_output=True,
+                             timeout=60, check=False)
+        text = out.stdout.decode(errors="replace") + out.stderr.decode(errors="replace")
+        m = VERSION_RE.search(text)
+        if not m:
+            raise ValueError(f"no 'LIGGGHTS (Version ...)' line in the output of {exe} -h")
+        return m.group(1)
+
+    def capabilities(self) -> list[str]:
+        return ["hertz", "hooke", "tangential-history", "tangential-damping-switch",
+                "rolling-epsd2", "limit-force", "walls-primitive", "wall-material",
+                "gravity", "loads", "fixed-spheres", "no-bonds", "no-local-damping",
+                "no-capillary", "no-mesh-walls"]
+
+    # --- support -----------------------------------------------------------------------------
+    def supports(self, scenario: Scenario) -> Support:
+        try:
+            plan(scenario)
+        except Unsupported as exc:
+            return Support(False, str(exc))
+        return Support(True)
+
+    # --- render (pure) -----------------------------------------------------------------------
+    def render(self, scenario: Scenario) -> InputBundle:
+        p = plan(scenario)
+        law = scenario.contact
+        n_types = len(p.types)
+        hertz = law.normal_model == "hertz"
+        materials: dict[str, object] = {
+            "friction": _matrix(n_types, law.friction),
+            "rolling": _matrix(n_types, law.rolling_friction),
+        }
+        if hertz:
+            materials["youngs"] = [num(t.youngs_Pa) for t in p.types]
+            materials["poisson"] = [num(t.poisson) for t in p.types]
+            materials["restitution"] = _matrix(n_types, p.e_engine)
+        else:
+            materials["kn"] = _matrix(n_types, p.kn)
+            materials["kt"] = _matrix(n_types, p.kn)
+            materials["gamman"] = [[num(v) for v in row] for row in p.gamman]
+            materials["gammat"] = ([[num(v) for v in row] for row in p.gamman]
+                                   if law.tangential_damping else _matrix(n_types, 0.0))
+        contact = {
+            "law": law.normal_model,
+            "model": "hertz" if hertz else "hooke/stiffness",
+            "rolling": law.rolling_friction > 0.0,
+            "tangential_damping": on_off(law.tangential_damping),
+            "limit_force": not law.tension_at_separation,
+        }
+        g = np.asarray(scenario.gravity_m_s2, dtype=float)
+        g_mag = float(np.linalg.norm(g))
+        gravity = ({"magnitude": num(g_mag), "direction": [num(float(c) / g_mag) for c in g]}
+                   if g_mag > 0.0 else None)
+        atom_of = {s.id: k + 1 for k, s in enumerate(scenario.spheres)}
+        loads = [{"sphere_id": int(ld.sphere_id), "atom_id": atom_of[ld.sphere_id],
+                  "direction": [num(c) for c in ld.direction],
+                  "expression": _load_expression(ld)} for ld in scenario.loads]
+        spheres = []
+        for k, s in enumerate(scenario.spheres):
+            vel = (0.0, 0.0, 0.0) if s.fixed else s.velocity_m_s
+            omega = (0.0, 0.0, 0.0) if s.fixed else s.angular_velocity_rad_s
+            spheres.append({"atom_id": k + 1, "type": p.sphere_types[k],
+                            "diameter": num(2.0 * s.radius_m), "density": num(s.density_kg_m3),
+                            "position": [num(c) for c in s.position_m],
+                            "velocity": [num(c) for c in vel],
+                            "omega": [num(c) for c in omega]})
+        pos = np.array([s.position_m for s in scenario.spheres], dtype=float)
+        r_max = max(s.radius_m for s in scenario.spheres)
+        r_min = min(s.radius_m for s in scenario.spheres)
+        margin = 2.0 * r_max
+        box = [[num(float(pos[:, k].min() - margin)), num(float(pos[:, k].max() + margin))]
+               for k in range(3)]
+        n_steps = scenario.n_steps
+        every = int(scenario.output_every)
+        context = {
+            "scenario_hash": hashlib.sha256(scenario.canonical_json().encode()).hexdigest()[:16],
+            "data_file": DATA_FILE,
+            "skin": num(0.5 * r_min),
+            "dt": num(scenario.dt_s),
+            "types": [{"index": t.index, "label": t.label} for t in p.types],
+            "n_types": n_types,
+            "materials": materials,
+            "contact": contact,
+            "walls": [{"id": w.id, "type": w.type, "plane": w.plane, "coord": num(w.coord),
+                       "side": w.side} for w in p.walls],
+            "gravity": gravity,
+            "loads": loads,
+            "fixed_ids": [atom_of[s.id] for s in scenario.spheres if s.fixed],
+            "mobile_ids": [atom_of[s.id] for s in scenario.spheres if not s.fixed],
+            "thermo_every": max(1, n_steps // 20),
+            "output_every": every,
+            "dump_file": DUMP_FILE,
+            "dump_columns": " ".join(DUMP_COLUMNS),
+            # 17 significant digits: every double read back exactly
+            "dump_format": " ".join(["%d"] + ["%.17g"] * (len(DUMP_COLUMNS) - 1)),
+            "n_steps": n_steps,
+            "final_dump": FINAL_DUMP_FILE if n_steps % every else "",
+            "spheres": spheres,
+            "box": box,
+        }
+        env = _environment()
+        files = {
+            ENTRY_FILE: env.get_template("in.liggghts.j2").render(context),
+            DATA_FILE: env.get_template("spheres.data.j2").render(context),
+        }
+        files.update(scenario_file(scenario))
+        return InputBundle(engine=self.name, files=files, entry=ENTRY_FILE)
+
+    def command(self, bundle: InputBundle, workdir: Path) -> list[str]:
+        exe = self.executable() or self.executable_names[0]
+        workdir = Path(workdir).resolve()
+        return [exe, "-in", str(workdir / bundle.entry), "-log", str(workdir / LOG_FILE),
+                "-echo", "none", "-nocite"]
+
+    # --- sanity ------------------------------------------------------------------------------
+    def check_output(self, record: RunRecord) -> None:
+        marker = self.find_marker(record.workdir, self.error_markers)
+        evidence = dict(engine=self.name, run_dir=record.workdir, argv=record.argv,
+                        returncode=record.returncode, stderr_tail=record.tail())
+        if marker and UNSTABLE_RE.search(marker):
+            raise UnstableRun(f"LIGGGHTS stopped on a numerical blow-up: {marker!r}",
+                              **evidence)
+        if not marker and record.returncode != 0:
+            # Open MPI's abort banner is not always flushed before the process dies.
+            marker = "MPI_ABORT (no message)"
+        if marker and ("MPI_ABORT" in marker or "ORTE_ERROR_LOG" in marker):
+            raise EngineRunError(f"engine exited with status {record.returncode} and printed "
+                                 "only an MPI_ABORT banner (LIGGGHTS does this when the input "
+                                 "file cannot be opened)", **evidence)
+        if marker:
+            raise EngineRunError(f"LIGGGHTS reported an error (exit status "
+                                 f"{record.returncode}): {marker!r}", **evidence)
+        super().check_output(record)
+        if not (record.workdir / DUMP_FILE).exists():
+            raise ParseError(f"LIGGGHTS wrote no {DUMP_FILE}", **evidence)
+
+    # --- read --------------------------------------------------------------------------------
+    def read(self, workdir: Path) -> Trajectory:
+        workdir = Path(workdir)
+        scenario = self.scenario_of(workdir)
+        evidence = dict(engine=self.name, run_dir=workdir, stderr_tail=output_tail(workdir))
+        frames = []
+        for name in (DUMP_FILE, FINAL_DUMP_FILE):
+            path = workdir / name
+            if path.exists():
+                frames.append(parse_dump(path, evidence))
+            elif name == DUMP_FILE:
+                raise ParseError(f"{name} missing from the run directory", **evidence)
+        table = pd.concat(frames, ignore_index=True).drop_duplicates(["step", "id"],
+                                                                       keep="last")
+        n_steps = scenario.n_steps
+        last = int(table["step"].max()) if len(table) else -1
+        if last != n_steps:
+            raise UnstableRun(f"the output ends at step {last}, not at the last step "
+                              f"{n_steps} (the run stopped early)", **evidence)
+        ids = np.array([s.id for s in scenario.spheres])
+        atom = table["id"].to_numpy()
+        if atom.min() < 1 or atom.max() > len(ids):
+            raise ParseError(f"unknown atom ids in the dump (1..{len(ids)} expected)",
+                             **evidence)
+        particles = pd.DataFrame({"t_s": table["step"].to_numpy() * scenario.dt_s,
+                                  "id": ids[atom - 1]})
+        for col, out in PARTICLE_FROM_DUMP.items():
+            particles[out] = table[col].to_numpy(dtype=float)
+        particles = particles.sort_values(["t_s", "id"], kind="stable").reset_index(drop=True)
+        traj = Trajectory(particles=particles, energy=energy_table(particles, scenario))
+        return self.check_trajectory(traj, workdir, scenario)
+
+    @staticmethod
+    def loop_time_s(workdir: Path) -> float | None:
+        """LIGGGHTS' own timer of the stepping ("Loop time of X on P procs for N steps"), for
+        benchmarks: start-up, input and output set-up excluded. None when absent."""
+        path = Path(workdir) / LOG_FILE
+        if not path.exists():
+            return None
+        found = re.findall(r"^Loop time of (\S+) on \d+ procs", path.read_text(errors="replace"),
+                           re.MULTILINE)
+        return sum(float(x) for x in found) if found else None
+
+    # --- native parameters -------------------------------------------------------------------
+    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
+        p = plan(scenario)
+        law = scenario.contact
+        hertz = law.normal_model == "hertz"
+        out: dict[str, float | str] = {
+            "normal_model": "hertz" if hertz else "hooke/stiffness",
+            "tangential_model": "history",
+            "rolling_model": "epsd2" if law.rolling_friction > 0 else "off",
+            "limitForce": on_off(not law.tension_at_separation),
+            "tangential_damping": on_off(law.tangential_damping),
+            "coefficientFriction": float(law.friction),
+            "coefficientRollingFriction": float(law.rolling_friction),
+            "damping_ratio_zeta": float(p.zeta),
+            "dt": float(scenario.dt_s),
+            "n_steps": float(scenario.n_steps),
+            "n_atom_types": float(len(p.types)),
+        }
+        for t in p.types:
+            out[f"youngsModulus_type{t.index}"] = float(t.youngs_Pa)
+            out[f"poissonsRatio_type{t.index}"] = float(t.poisson)
+        first_sphere = p.types[p.sphere_types[0] - 1]
+        out["youngsModulus_sphere"] = float(first_sphere.youngs_Pa)
+        out["poissonsRatio_sphere"] = float(first_sphere.poisson)
+        wall_type = p.types[p.walls[0].type - 1] if p.walls else None
+        if wall_type is not None:
+            out["youngsModulus_wall"] = float(wall_type.youngs_Pa)
+            out["poissonsRatio_wall"] = float(wall_type.poisson)
+            if scenario.material(scenario.walls[0].material).rigid:
+                out["rigid_wall_factor"] = RIGID_WALL_FACTOR
+        s0 = scenario.spheres[0]
+        if hertz:
+            out["coefficientRestitution"] = float(p.e_engine)
+            e = p.e_engine
+            out["betaeff"] = (math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi ** 2)
+                              if e < 1.0 else 0.0)
+            pairs = [("sphere_sphere", first_sphere, s0.radius_m / 2.0)]
+            if wall_type is not None:
+                pairs.append(("sphere_wall", wall_type, s0.radius_m))
+            for label, other, r_eff in pairs:
+                yeff = 1.0 / ((1 - first_sphere.poisson ** 2) / first_sphere.youngs_Pa
+                              + (1 - other.poisson ** 2) / other.youngs_Pa)
+                geff = 1.0 / (2 * (2 - first_sphere.poisson) * (1 + first_sphere.poisson)
+                              / first_sphere.youngs_Pa
+                              + 2 * (2 - other.poisson) * (1 + other.poisson) / other.youngs_Pa)
+                out[f"Yeff_{label}"] = yeff
+                out[f"Geff_{label}"] = geff
+                out[f"reff_{label}"] = r_eff
+                out[f"kn_coefficient_{label}"] = 4.0 / 3.0 * yeff * math.sqrt(r_eff)
+        else:
+            out["kn"] = float(p.kn)
+            out["kt"] = float(p.kn)
+            i = p.sphere_types[0] - 1
+            out["gamman_sphere_sphere"] = float(p.gamman[i][i])
+            out["gammat_sphere_sphere"] = float(p.gamman[i][i]) if law.tangential_damping else 0.0
+            if wall_type is not None:
+                w = wall_type.index - 1
+                out["gamman_sphere_wall"] = float(p.gamman[i][w])
+                out["gammat_sphere_wall"] = (float(p.gamman[i][w]) if law.tangential_damping
+                                             else 0.0)
+                out["cn_sphere_wall"] = float(p.gamman[i][w]) * s0.mass_kg
+        return out
+
+
+# --- parsing ---------------------------------------------------------------------------------
+def parse_dump(path: Path, evidence: dict) -> pd.DataFrame:
+    """A LAMMPS-style text dump (``ITEM:`` sections) as one table with a ``step`` column."""
+    lines = path.read_text(errors="replace").splitlines()
+    steps, rows = [], []
+    columns: list[str] | None = None
+    i, n_lines = 0, len(lines)
+    while i < n_lines:
+        if not lines[i].startswith("ITEM: TIMESTEP"):
+            if lines[i].strip():
+                raise ParseError(f"{path.name}: unexpected line {i + 1}: {lines[i][:80]!r}",
+                                 **evidence)
+            i += 1
+            continue
+        try:
+            step = int(lines[i + 1])
+            n_atoms = int(lines[i + 3])
+            header = lines[i + 8]
+        except (IndexError, ValueError) as exc:
+            raise ParseError(f"{path.name}: truncated or malformed frame at line {i + 1}",
+                             **evidence) from exc
+        if not header.startswith("ITEM: ATOMS"):
+            raise ParseError(f"{path.name}: no ITEM: ATOMS header at line {i + 9}", **evidence)
+        cols = header.split()[2:]
+        if columns is None:
+            columns = cols
+            missing = [c for c in DUMP_COLUMNS if c not in columns]
+            if missing:
+                raise ParseError(f"{path.name}: columns {missing} missing", **evidence)
+        elif cols != columns:
+            raise ParseError(f"{path.name}: the columns change at line {i + 9}", **evidence)
+        block = lines[i + 9: i + 9 + n_atoms]
+        if len(block) != n_atoms:
+            raise ParseError(f"{path.name}: the frame of step {step} is truncated", **evidence)
+        steps.append(np.full(n_atoms, step, dtype=np.int64))
+        rows.append(" ".join(block))
+        i += 9 + n_atoms
+    if columns is None:
+        raise ParseError(f"{path.name} holds no frame", **evidence)
+    flat = np.array(" ".join(rows).split(), dtype=float) if rows else np.empty(0)
+    n_cols = len(columns)
+    if flat.size % n_cols:
+        raise ParseError(f"{path.name}: rows with the wrong number of values", **evidence)
+    data = flat.reshape(-1, n_cols)
+    table = pd.DataFrame(data, columns=columns)
+    table["id"] = table["id"].astype(np.int64)
+    table.insert(0, "step", np.concatenate(steps))
+    return table
+
+
+# --- energy ------------------------------------------------------------------------------------
+def energy_table(particles: pd.DataFrame, scenario: Scenario) -> pd.DataFrame:
+    """Kinetic, rotational and gravitational energy from the engine's output; the normal elastic
+    energy from the engine's overlaps with the contact law it was given (Hertz
+    8/15 E* sqrt(R*) delta^(5/2), Hooke k delta^2 / 2); ``dissipated_J`` is the balance
+    E(0) + W_loads(t) - E(t) (W_loads by the trapezoidal rule over the output rows), so it also
+    holds the tangential and rolling spring energy, which LIGGGHTS does not report.
+    """
+    spheres = {s.id: s for s in scenario.spheres}
+    p = particles
+    ids = p["id"].to_numpy()
+    mass = np.array([spheres[i].mass_kg for i in ids])
+    inertia = np.array([spheres[i].inertia_kg_m2 for i in ids])
+    x = p[["x_m", "y_m", "z_m"]].to_numpy()
+    v = p[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()
+    w = p[["wx_rad_s", "wy_rad_s", "wz_rad_s"]].to_numpy()
+    g = np.asarray(scenario.gravity_m_s2, dtype=float)
+    frame = pd.DataFrame({
+        "t_s": p["t_s"].to_numpy(),
+        "kinetic_J": 0.5 * mass * (v ** 2).sum(axis=1),
+        "rotational_J": 0.5 * inertia * (w ** 2).sum(axis=1),
+        "potential_J": -mass * (x @ g),
+        "load_power_W": np.zeros(len(p)),
+    })
+    for ld in scenario.loads:
+        sel = ids == ld.sphere_id
+        mag = np.array([ld.magnitude_N(t) for t in frame["t_s"].to_numpy()[sel]])
+        frame.loc[sel, "load_power_W"] += mag * (v[sel] @ np.asarray(ld.direction))
+    per_t = frame.groupby("t_s", sort=True).sum()
+    t = per_t.index.to_numpy()
+    elastic = _elastic_energy(p, scenario, t)
+    mech = (per_t["kinetic_J"] + per_t["rotational_J"] + per_t["potential_J"]).to_numpy()
+    mech = mech + elastic
+    power = per_t["load_power_W"].to_numpy()
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
+    return pd.DataFrame({"t_s": t, "kinetic_J": per_t["kinetic_J"].to_numpy(),
+                         "rotational_J": per_t["rotational_J"].to_numpy(),
+                         "potential_J": per_t["potential_J"].to_numpy(),
+                         "elastic_J": elastic,
+                         "dissipated_J": mech[0] + work - mech})
+
+
+def _normal_energy(scenario: Scenario, overlap, e_star, r_star):
+    overlap = np.maximum(overlap, 0.0)
+    if scenario.contact.normal_model == "hooke":
+        return 0.5 * float(scenario.contact.normal_stiffness_N_m) * overlap ** 2
+    return 8.0 / 15.0 * e_star * np.sqrt(r_star) * overlap ** 2.5
+
+
+def _elastic_energy(p: pd.DataFrame, scenario: Scenario, times: np.ndarray) -> np.ndarray:
+    p = p.sort_values(["t_s", "id"])
+    order = [s.id for s in scenario.spheres]
+    n = len(order)
+    n_t = len(times)
+    # (time, sphere) arrays in scenario order
+    pos = np.empty((n_t, n, 3))
+    index = {sid: k for k, sid in enumerate(order)}
+    t_index = np.searchsorted(times, p["t_s"].to_numpy())
+    s_index = np.array([index[i] for i in p["id"].to_numpy()])
+    pos[t_index, s_index] = p[["x_m", "y_m", "z_m"]].to_numpy()
+    radius = np.array([s.radius_m for s in scenario.spheres])
+    e_w = plan(scenario)
+    types = e_w.types
+    st = np.array(e_w.sphere_types) - 1
+    youngs = np.array([t.youngs_Pa for t in types])
+    poisson = np.array([t.poisson for t in types])
+    compliance = (1 - poisson ** 2) / youngs
+    energy = np.zeros(n_t)
+    for wall, wp in zip(scenario.walls, e_w.walls, strict=True):
+        k = AXES.index(wp.plane[0])
+        sign = 1.0 if wp.side[0] == "+" else -1.0
+        overlap = radius[None, :] - sign * (pos[:, :, k] - wp.coord)
+        e_star = 1.0 / (compliance[st] + compliance[wp.type - 1])
+        energy += _normal_energy(scenario, overlap, e_star[None, :], radius[None, :]).sum(axis=1)
+    if n < 2:
+        return energy
+    if n <= ALL_PAIRS_LIMIT:
+        i, j = np.triu_indices(n, 1)
+        e_star = 1.0 / (compliance[st[i]] + compliance[st[j]])
+        r_star = radius[i] * radius[j] / (radius[i] + radius[j])
+        chunk = max(1, 2_000_000 // len(i))  # bounded memory for long runs
+        for a in range(0, n_t, chunk):
+            dist = np.linalg.norm(pos[a:a + chunk, i] - pos[a:a + chunk, j], axis=2)
+            overlap = radius[i] + radius[j] - dist
+            energy[a:a + chunk] += _normal_energy(scenario, overlap, e_star[None, :],
+                                                  r_star[None, :]).sum(axis=1)
+        return energy
+    from scipy.spatial import cKDTree
+
+    cutoff = 2.0 * radius.max()
+    for k in range(n_t):
+        pairs = cKDTree(pos[k]).query_pairs(cutoff, output_type="ndarray")
+        if len(pairs) == 0:
+            continue
+        i, j = pairs[:, 0], pairs[:, 1]
+        overlap = radius[i] + radius[j] - np.linalg.norm(pos[k, i] - pos[k, j], axis=1)
+        e_star = 1.0 / (compliance[st[i]] + compliance[st[j]])
+        r_star = radius[i] * radius[j] / (radius[i] + radius[j])
+        energy[k] += _normal_energy(scenario, overlap, e_star, r_star).sum()
+    return energy
+
+
+ENGINE_CLASS = LiggghtsEngine
+
+__all__ = ["ENGINE_CLASS", "LiggghtsEngine", "Unsupported", "num", "parse_dump", "plan",
+           "template_text"]
