@@ -102,3 +102,27 @@ class Trajectory:
                 if not np.isfinite(values).all():
                     bad.append(f"{name}.{c}")
         return bad
+
+
+def mechanical_energy(particles: pd.DataFrame, scenario) -> pd.DataFrame:
+    """The energy table an engine that reports no energies gets, from its particle table alone:
+    kinetic 1/2 m v^2, rotational 1/2 I w^2 (I = 2/5 m R^2) and gravitational -m g.x, summed
+    over spheres at each output time. Elastic and dissipated energy are not observable from
+    positions and velocities, so they are NaN ("not provided"), never a balance residual.
+    """
+    spheres = {s.id: s for s in scenario.spheres}
+    ids = particles["id"].to_numpy()
+    mass = np.array([spheres[i].mass_kg for i in ids])
+    inertia = np.array([spheres[i].inertia_kg_m2 for i in ids])
+    v = particles[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()
+    w = particles[["wx_rad_s", "wy_rad_s", "wz_rad_s"]].to_numpy()
+    x = particles[["x_m", "y_m", "z_m"]].to_numpy()
+    g = np.asarray(scenario.gravity_m_s2, dtype=float)
+    frame = pd.DataFrame({"t_s": particles["t_s"].to_numpy(),
+                          "kinetic_J": 0.5 * mass * (v * v).sum(axis=1),
+                          "rotational_J": 0.5 * inertia * (w * w).sum(axis=1),
+                          "potential_J": -mass * (x @ g)})
+    per_t = frame.groupby("t_s", sort=True).sum().reset_index()
+    per_t["elastic_J"] = np.nan
+    per_t["dissipated_J"] = np.nan
+    return per_t

@@ -15,11 +15,19 @@ import numpy as np
 import pytest
 
 from workbench import damping
+from workbench.engines.lammps import LammpsEngine, lammps_moduli, load_expression, partner_material
 from workbench.errors import InputError, UnstableRun
-from workbench.scenario import (Bond, BondMaterial, Capillary, ContactLaw, Load, Material,
-                                Scenario, Sphere, Wall)
-from workbench.engines.lammps import (LammpsEngine, lammps_moduli, load_expression,
-                                      partner_material)
+from workbench.scenario import (
+    Bond,
+    BondMaterial,
+    Capillary,
+    ContactLaw,
+    Load,
+    Material,
+    Scenario,
+    Sphere,
+    Wall,
+)
 from workbench.timestep import effective_modulus, effective_shear_modulus
 
 GOLDEN = Path(__file__).parent / "golden" / "lammps"
@@ -358,7 +366,10 @@ def test_sphere_resting_on_a_wall_reports_the_contact_force_m_g_not_zero(engine,
     assert p["fz_N"].iloc[0] == pytest.approx(m * 9.81, rel=1e-6)  # step 0 included
     assert p["fz_N"].iloc[-1] == pytest.approx(m * 9.81, rel=1e-3)
     e = traj.energy
-    assert np.isfinite(e.drop(columns="t_s").to_numpy()).all()
+    measured = ["kinetic_J", "rotational_J", "potential_J"]
+    assert np.isfinite(e[measured].to_numpy()).all()
+    # LAMMPS reports no spring or dissipated energy: "not provided", never a residual
+    assert e[["elastic_J", "dissipated_J"]].isna().all().all()
 
 
 @pytest.mark.engine
@@ -480,7 +491,8 @@ def test_a_time_step_far_above_critical_is_reported_unstable(engine, tmp_path):
 @pytest.mark.parametrize("name", ["hooke_tension", "mixed_materials_tilted_wall"])
 def test_golden_inputs_run_and_read_back(engine, tmp_path, name):
     traj = run(engine, golden_scenarios()[name], tmp_path, f"golden_{name}")
-    assert not traj.particles.empty and np.isfinite(traj.energy.drop(columns="t_s")).all().all()
+    assert not traj.particles.empty and np.isfinite(
+        traj.energy[["kinetic_J", "rotational_J", "potential_J"]]).all().all()
 
 
 def test_report_run_times():

@@ -623,7 +623,10 @@ def test_output_has_step_zero_and_the_last_step_at_consistent_times(real_engine,
     p = traj.sphere(1)
     assert p["vz_m_s"].iloc[0] == -1.0 and p["z_m"].iloc[0] == sc.spheres[0].position_m[2]
     e = traj.energy
-    assert not e.empty and np.isfinite(e.drop(columns="t_s").to_numpy()).all()
+    measured = ["kinetic_J", "rotational_J", "potential_J"]
+    assert not e.empty and np.isfinite(e[measured].to_numpy()).all()
+    # LIGGGHTS reports no spring or dissipated energy: "not provided", never a residual
+    assert e[["elastic_J", "dissipated_J"]].isna().all().all()
     assert e["kinetic_J"].iloc[0] == pytest.approx(0.5 * MASS)
 
 

@@ -8,6 +8,7 @@ with its process group, the exit-status and error-marker sanity checks, and fini
 
 from __future__ import annotations
 
+import importlib.resources
 import json
 import os
 import re
@@ -19,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import jinja2
 import numpy as np
 import pandas as pd
 
@@ -337,3 +339,32 @@ def energy_growth(traj: Trajectory, scenario: Scenario, factor: float = 10.0) ->
 def scenario_file(scenario: Scenario) -> dict[str, str]:
     """Every bundle carries its scenario, so ``read(workdir)`` needs nothing else."""
     return {SCENARIO_FILE: json.dumps(scenario.to_dict(), sort_keys=True, indent=1)}
+
+
+def template_folder(engine: str):
+    """The engine's template folder: the package data ``workbench.templates/<engine>`` of an
+    installed workbench, else the repository's ``templates/<engine>`` (a source checkout used
+    with PYTHONPATH, where ``workbench.templates`` is not importable)."""
+    try:
+        folder = importlib.resources.files("workbench.templates") / engine
+        if folder.is_dir():
+            return folder
+    except ModuleNotFoundError:
+        pass
+    return Path(__file__).resolve().parents[2] / "templates" / engine
+
+
+def template_environment(engine: str, *, trim_blocks: bool = True) -> jinja2.Environment:
+    """A strict jinja2 environment over the engine's templates: an undefined name is an error."""
+    folder = template_folder(engine)
+
+    def load(name: str):
+        path = folder / name
+        if not path.is_file():
+            return None
+        return path.read_text(encoding="utf-8"), str(path), lambda: True
+
+    return jinja2.Environment(loader=jinja2.FunctionLoader(load),
+                              undefined=jinja2.StrictUndefined, autoescape=False,
+                              trim_blocks=trim_blocks, lstrip_blocks=trim_blocks,
+                              keep_trailing_newline=True)

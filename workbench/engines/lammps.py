@@ -69,9 +69,19 @@ from .. import damping
 from ..errors import InputError, ParseError, UnstableRun
 from ..scenario import Material, Scenario, Wall
 from ..timestep import effective_modulus, effective_shear_modulus
-from ..trajectory import Trajectory
-from .base import (STDERR_FILE, STDOUT_FILE, SUPPORTED, Engine, InputBundle, RunRecord, Support,
-                   output_tail, scenario_file)
+from ..trajectory import Trajectory, mechanical_energy
+from .base import (
+    STDERR_FILE,
+    STDOUT_FILE,
+    SUPPORTED,
+    Engine,
+    InputBundle,
+    RunRecord,
+    Support,
+    output_tail,
+    scenario_file,
+    template_environment,
+)
 
 INPUT_FILE = "in.lammps"
 DATA_FILE = "spheres.data"
@@ -135,19 +145,8 @@ def _expected_overlap(scenario: Scenario) -> float:
     return 0.01 * min(s.radius_m for s in scenario.spheres)
 
 
-def _templates_dir():
-    """Package data ``workbench.templates/lammps``; the repo folder when run from a checkout."""
-    try:
-        return importlib.resources.files("workbench.templates") / "lammps"
-    except ModuleNotFoundError:
-        return Path(__file__).resolve().parents[2] / "templates" / "lammps"
-
-
 def _environment_template() -> jinja2.Environment:
-    folder = _templates_dir()
-    loader = jinja2.FunctionLoader(lambda name: (folder / name).read_text())
-    return jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
-                              keep_trailing_newline=True, autoescape=False)
+    return template_environment("lammps", trim_blocks=False)
 
 
 def _axis_of(normal) -> tuple[str, float] | None:
@@ -162,8 +161,8 @@ def _axis_of(normal) -> tuple[str, float] | None:
 def load_expression(times: tuple[float, ...], forces: tuple[float, ...]) -> str:
     """``Load.magnitude_N`` as a LAMMPS equal-style formula of ``time``: a sum of ramps.
 
-    F(t) = F_0 + s_1 (t - t_0)[t > t_0] + sum_{k=1}^{K-2} (s_{k+1} - s_k)(t - t_k)[t > t_k]: the first
-    value before t_0, linear between the points, the last segment extended after the last one.
+    F(t) = F_0 + s_1 (t - t_0)[t > t_0] + sum_{k=1}^{K-2} (s_{k+1} - s_k)(t - t_k)[t > t_k]:
+    the first value before t_0, linear between the points, the last segment extended after the last one.
     """
     terms = [f"({num(forces[0])})"]
     slopes = [(forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
@@ -362,7 +361,9 @@ class LammpsEngine(Engine):
             area, inertia, polar = math.pi * rb**2, math.pi * rb**4 / 4.0, math.pi * rb**4 / 2.0
             e_b, g_b = bm.youngs_modulus_Pa, bm.shear_modulus_Pa
             sig, tau = bm.tensile_strength_Pa, bm.shear_strength_Pa
-            strength = (lambda x: UNBREAKABLE if math.isinf(x) else x)
+            def strength(x: float) -> float:
+                return UNBREAKABLE if math.isinf(x) else x
+
             out.append({
                 "i": b.i, "j": b.j, "L_b": length, "R_b": rb, "A": area, "I": inertia, "J": polar,
                 "k_r": e_b * area / length, "k_s": g_b * area / length,
@@ -393,7 +394,8 @@ class LammpsEngine(Engine):
     def render(self, scenario: Scenario) -> InputBundle:
         support = self.supports(scenario)
         if not support:
-            raise InputError("scenario", scenario.name, f"something LAMMPS can run: {support.reason}")
+            raise InputError("scenario", scenario.name,
+                             f"something LAMMPS can run: {support.reason}")
         env = _environment_template()
         types = self._types(scenario)
         bonded = bool(scenario.bonds)
@@ -534,7 +536,7 @@ class LammpsEngine(Engine):
                 ("fy_N", "f_contact_force[2]"), ("fz_N", "f_contact_force[3]"))}})
         bonds = self._read_bonds(workdir, scenario, table, evidence)
         contacts = self._read_contacts(workdir, scenario, table, bonds)
-        energy = self._energy(scenario, particles, contacts)
+        energy = mechanical_energy(particles, scenario)
         traj = Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy)
         return self.check_trajectory(traj, workdir, scenario)
 
@@ -596,59 +598,6 @@ class LammpsEngine(Engine):
                     rows.append((step * dt, i, j, overlap, force, ft))
         return pd.DataFrame(rows, columns=["t_s", "i", "j", "overlap_m", "fn_N", "ft_N"]
                             ).sort_values(["t_s", "i", "j"], kind="stable")
-
-    def _energy(self, scenario, particles, contacts) -> pd.DataFrame:
-        """Kinetic, rotational and gravitational energy from the dump; elastic_J is the normal
-        contact springs' energy (Hertz 8/15 E* sqrt(R*) delta^5/2, Hooke k delta^2/2; tangential,
-        rolling and bond springs are not in it); dissipated_J is the balance
-        E(0) + W_loads(t) - E(t), W_loads integrated over the output samples (trapezoid)."""
-        spheres = {s.id: s for s in scenario.spheres}
-        ids = particles["id"].to_numpy()
-        mass = np.array([spheres[i].mass_kg for i in ids])
-        inertia = np.array([spheres[i].inertia_kg_m2 for i in ids])
-        v = particles[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()
-        w = particles[["wx_rad_s", "wy_rad_s", "wz_rad_s"]].to_numpy()
-        x = particles[["x_m", "y_m", "z_m"]].to_numpy()
-        g = np.asarray(scenario.gravity_m_s2)
-        frame = pd.DataFrame({"t_s": particles["t_s"].to_numpy(),
-                              "kinetic_J": 0.5 * mass * (v * v).sum(axis=1),
-                              "rotational_J": 0.5 * inertia * (w * w).sum(axis=1),
-                              "potential_J": -mass * (x @ g)})
-        per_t = frame.groupby("t_s").sum().sort_index()
-        per_t["elastic_J"] = 0.0
-        if len(contacts):
-            el = contacts.apply(lambda r: self._normal_energy(scenario, r), axis=1)
-            per_t["elastic_J"] = per_t["elastic_J"].add(
-                el.groupby(contacts["t_s"]).sum(), fill_value=0.0).fillna(0.0)
-        power = np.zeros(len(per_t))
-        times = per_t.index.to_numpy()
-        for ld in scenario.loads:
-            sel = particles[particles["id"] == ld.sphere_id].set_index("t_s").sort_index()
-            vel = sel.loc[times, ["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()
-            mag = np.array([ld.magnitude_N(t) for t in times])
-            power += mag * (vel @ np.asarray(ld.direction))
-        work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(times))])
-        total = per_t[["kinetic_J", "rotational_J", "potential_J", "elastic_J"]].sum(axis=1)
-        per_t["dissipated_J"] = total.iloc[0] + work - total.to_numpy()
-        return per_t.reset_index()
-
-    def _normal_energy(self, scenario: Scenario, row) -> float:
-        delta = max(float(row["overlap_m"]), 0.0)
-        law = scenario.contact
-        if law.normal_model == "hooke":
-            return 0.5 * float(law.normal_stiffness_N_m) * delta**2
-        si = scenario.sphere(int(row["i"]))
-        mi = scenario.material(si.material)
-        if int(row["j"]) < 0:
-            wall = next(w for w in scenario.walls if w.id == int(row["j"]))
-            other, r_star = scenario.material(wall.material), si.radius_m
-        else:
-            sj = scenario.sphere(int(row["j"]))
-            other = scenario.material(sj.material)
-            r_star = si.radius_m * sj.radius_m / (si.radius_m + sj.radius_m)
-        e_star = effective_modulus(mi.youngs_modulus_Pa, mi.poisson_ratio,
-                                   other.youngs_modulus_Pa, other.poisson_ratio)
-        return 8.0 / 15.0 * e_star * math.sqrt(r_star) * delta**2.5
 
     # --- native parameters -----------------------------------------------------------------
     def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:

@@ -52,7 +52,6 @@ walls, spheres behind a wall, materials outside LIGGGHTS' sanity limits (E >= 5e
 from __future__ import annotations
 
 import hashlib
-import importlib.resources
 import math
 import re
 import subprocess
@@ -66,7 +65,7 @@ import pandas as pd
 from .. import damping
 from ..errors import EngineRunError, ParseError, UnstableRun
 from ..scenario import Scenario
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, mechanical_energy
 from .base import (
     Engine,
     InputBundle,
@@ -74,6 +73,8 @@ from .base import (
     Support,
     output_tail,
     scenario_file,
+    template_environment,
+    template_folder,
 )
 
 ENTRY_FILE = "in.liggghts"
@@ -91,7 +92,6 @@ MIN_RESTITUTION = 0.05
 #: peratomtypepair tables grow as n^2; Hooke needs one type per (material, mass, fixed) class.
 MAX_TYPES = 64
 #: All-pairs overlap evaluation (energy table) up to this many spheres, a k-d tree beyond.
-ALL_PAIRS_LIMIT = 64
 
 VERSION_RE = re.compile(r"LIGGGHTS \(Version (LIGGGHTS-\S+ [0-9][0-9.]*)")
 #: Error lines that mean a numerical blow-up rather than bad input.
@@ -289,30 +289,13 @@ def plan(scenario: Scenario) -> Plan:
 
 
 # --- templates -------------------------------------------------------------------------------
-def _template_dir():
-    try:
-        return importlib.resources.files("workbench.templates") / "liggghts"
-    except ModuleNotFoundError:
-        # Source checkout without an install: templates/ sits next to workbench/.
-        return Path(__file__).resolve().parents[2] / "templates" / "liggghts"
-
-
 def _environment() -> jinja2.Environment:
-    folder = _template_dir()
-
-    def load(name: str):
-        path = folder / name
-        return path.read_text(), str(path), lambda: True
-
-    loader = jinja2.FunctionLoader(load)
-    return jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
-                              autoescape=False, trim_blocks=True, lstrip_blocks=True,
-                              keep_trailing_newline=True)
+    return template_environment("liggghts")
 
 
 def template_text() -> dict[str, str]:
     """The template sources (part of a run's identity)."""
-    folder = _template_dir()
+    folder = template_folder("liggghts")
     return {p.name: p.read_text() for p in sorted(folder.iterdir(), key=lambda p: p.name)
             if p.name.endswith(".j2")}
 
@@ -513,7 +496,7 @@ class LiggghtsEngine(Engine):
         for col, out in PARTICLE_FROM_DUMP.items():
             particles[out] = table[col].to_numpy(dtype=float)
         particles = particles.sort_values(["t_s", "id"], kind="stable").reset_index(drop=True)
-        traj = Trajectory(particles=particles, energy=energy_table(particles, scenario))
+        traj = Trajectory(particles=particles, energy=mechanical_energy(particles, scenario))
         return self.check_trajectory(traj, workdir, scenario)
 
     @staticmethod
@@ -639,108 +622,6 @@ def parse_dump(path: Path, evidence: dict) -> pd.DataFrame:
     table["id"] = table["id"].astype(np.int64)
     table.insert(0, "step", np.concatenate(steps))
     return table
-
-
-# --- energy ------------------------------------------------------------------------------------
-def energy_table(particles: pd.DataFrame, scenario: Scenario) -> pd.DataFrame:
-    """Kinetic, rotational and gravitational energy from the engine's output; the normal elastic
-    energy from the engine's overlaps with the contact law it was given (Hertz
-    8/15 E* sqrt(R*) delta^(5/2), Hooke k delta^2 / 2); ``dissipated_J`` is the balance
-    E(0) + W_loads(t) - E(t) (W_loads by the trapezoidal rule over the output rows), so it also
-    holds the tangential and rolling spring energy, which LIGGGHTS does not report.
-    """
-    spheres = {s.id: s for s in scenario.spheres}
-    p = particles
-    ids = p["id"].to_numpy()
-    mass = np.array([spheres[i].mass_kg for i in ids])
-    inertia = np.array([spheres[i].inertia_kg_m2 for i in ids])
-    x = p[["x_m", "y_m", "z_m"]].to_numpy()
-    v = p[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()
-    w = p[["wx_rad_s", "wy_rad_s", "wz_rad_s"]].to_numpy()
-    g = np.asarray(scenario.gravity_m_s2, dtype=float)
-    frame = pd.DataFrame({
-        "t_s": p["t_s"].to_numpy(),
-        "kinetic_J": 0.5 * mass * (v ** 2).sum(axis=1),
-        "rotational_J": 0.5 * inertia * (w ** 2).sum(axis=1),
-        "potential_J": -mass * (x @ g),
-        "load_power_W": np.zeros(len(p)),
-    })
-    for ld in scenario.loads:
-        sel = ids == ld.sphere_id
-        mag = np.array([ld.magnitude_N(t) for t in frame["t_s"].to_numpy()[sel]])
-        frame.loc[sel, "load_power_W"] += mag * (v[sel] @ np.asarray(ld.direction))
-    per_t = frame.groupby("t_s", sort=True).sum()
-    t = per_t.index.to_numpy()
-    elastic = _elastic_energy(p, scenario, t)
-    mech = (per_t["kinetic_J"] + per_t["rotational_J"] + per_t["potential_J"]).to_numpy()
-    mech = mech + elastic
-    power = per_t["load_power_W"].to_numpy()
-    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
-    return pd.DataFrame({"t_s": t, "kinetic_J": per_t["kinetic_J"].to_numpy(),
-                         "rotational_J": per_t["rotational_J"].to_numpy(),
-                         "potential_J": per_t["potential_J"].to_numpy(),
-                         "elastic_J": elastic,
-                         "dissipated_J": mech[0] + work - mech})
-
-
-def _normal_energy(scenario: Scenario, overlap, e_star, r_star):
-    overlap = np.maximum(overlap, 0.0)
-    if scenario.contact.normal_model == "hooke":
-        return 0.5 * float(scenario.contact.normal_stiffness_N_m) * overlap ** 2
-    return 8.0 / 15.0 * e_star * np.sqrt(r_star) * overlap ** 2.5
-
-
-def _elastic_energy(p: pd.DataFrame, scenario: Scenario, times: np.ndarray) -> np.ndarray:
-    p = p.sort_values(["t_s", "id"])
-    order = [s.id for s in scenario.spheres]
-    n = len(order)
-    n_t = len(times)
-    # (time, sphere) arrays in scenario order
-    pos = np.empty((n_t, n, 3))
-    index = {sid: k for k, sid in enumerate(order)}
-    t_index = np.searchsorted(times, p["t_s"].to_numpy())
-    s_index = np.array([index[i] for i in p["id"].to_numpy()])
-    pos[t_index, s_index] = p[["x_m", "y_m", "z_m"]].to_numpy()
-    radius = np.array([s.radius_m for s in scenario.spheres])
-    e_w = plan(scenario)
-    types = e_w.types
-    st = np.array(e_w.sphere_types) - 1
-    youngs = np.array([t.youngs_Pa for t in types])
-    poisson = np.array([t.poisson for t in types])
-    compliance = (1 - poisson ** 2) / youngs
-    energy = np.zeros(n_t)
-    for wall, wp in zip(scenario.walls, e_w.walls, strict=True):
-        k = AXES.index(wp.plane[0])
-        sign = 1.0 if wp.side[0] == "+" else -1.0
-        overlap = radius[None, :] - sign * (pos[:, :, k] - wp.coord)
-        e_star = 1.0 / (compliance[st] + compliance[wp.type - 1])
-        energy += _normal_energy(scenario, overlap, e_star[None, :], radius[None, :]).sum(axis=1)
-    if n < 2:
-        return energy
-    if n <= ALL_PAIRS_LIMIT:
-        i, j = np.triu_indices(n, 1)
-        e_star = 1.0 / (compliance[st[i]] + compliance[st[j]])
-        r_star = radius[i] * radius[j] / (radius[i] + radius[j])
-        chunk = max(1, 2_000_000 // len(i))  # bounded memory for long runs
-        for a in range(0, n_t, chunk):
-            dist = np.linalg.norm(pos[a:a + chunk, i] - pos[a:a + chunk, j], axis=2)
-            overlap = radius[i] + radius[j] - dist
-            energy[a:a + chunk] += _normal_energy(scenario, overlap, e_star[None, :],
-                                                  r_star[None, :]).sum(axis=1)
-        return energy
-    from scipy.spatial import cKDTree
-
-    cutoff = 2.0 * radius.max()
-    for k in range(n_t):
-        pairs = cKDTree(pos[k]).query_pairs(cutoff, output_type="ndarray")
-        if len(pairs) == 0:
-            continue
-        i, j = pairs[:, 0], pairs[:, 1]
-        overlap = radius[i] + radius[j] - np.linalg.norm(pos[k, i] - pos[k, j], axis=1)
-        e_star = 1.0 / (compliance[st[i]] + compliance[st[j]])
-        r_star = radius[i] * radius[j] / (radius[i] + radius[j])
-        energy[k] += _normal_energy(scenario, overlap, e_star, r_star).sum()
-    return energy
 
 
 ENGINE_CLASS = LiggghtsEngine
