@@ -34,8 +34,12 @@ fi
 stamp=.venv/.workbench-installed
 want=$(sha256sum pyproject.toml | cut -d' ' -f1)
 if [[ ! -f $stamp || $(cat "$stamp") != "$want" ]]; then
-    echo "setup: installing the workbench and its dependencies into .venv"
-    .venv/bin/python -m pip install -q --upgrade pip
-    .venv/bin/python -m pip install -q -e ".[test]"
+    echo "setup: installing the workbench and its dependencies into .venv (log: .venv/install.log)"
+    if ! { .venv/bin/python -m pip install -q --upgrade pip &&
+           .venv/bin/python -m pip install -q -e ".[test]"; } > .venv/install.log 2>&1; then
+        tail -n 30 .venv/install.log >&2
+        echo "setup: pip install failed; see .venv/install.log" >&2
+        exit 1
+    fi
     echo "$want" > "$stamp"
 fi

@@ -1,0 +1,3 @@
+"""DEM cross-validation workbench: one scenario, several engines, checked against theory."""
+
+__version__ = "0.1.0"

@@ -19,8 +19,6 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
-from scipy.optimize import brentq
-
 
 def zeta_standard(restitution: float) -> float:
     """zeta(e) = -ln e / sqrt(pi^2 + ln^2 e); 0 at e = 1."""
@@ -70,6 +68,8 @@ def zeta_clamp_corrected(restitution: float) -> float:
         raise ValueError(f"restitution must be in (0, 1], got {restitution!r}")
     if restitution == 1.0:
         return 0.0
+    from scipy.optimize import brentq  # lazy: keeps `workbench cases` start-up fast
+
     hi = 1.0
     while clamped_restitution(hi) > restitution:
         hi *= 2.0

@@ -2,8 +2,9 @@
 
 omega_max^2 is bounded (Gershgorin) by max_i (sum_walls k + 2 sum_partners k) / m_i, k being
 each contact's or bond's largest stiffness (normal, tangential, axial, shear; Hertz: the tangent
-stiffness S_n = 2 E* sqrt(R* delta) at the largest overlap the case expects), and by the
-rotational analogue for bonds (bending and twisting stiffness over the moment of inertia).
+stiffness S_n = 2 E* sqrt(R* delta) at the largest overlap the case expects; the tangential
+stiffness counts as 3.5 k_t, see TANGENTIAL_ROTATIONAL), and by the rotational analogue for
+bonds (bending and twisting stiffness over the moment of inertia).
 One sphere on a wall gives 2 sqrt(m/k); two spheres 2 sqrt(m*/k). The Rayleigh time
 pi R sqrt(rho/G) / (0.1631 nu + 0.8766) is reported beside it.
 """
@@ -17,6 +18,12 @@ from .errors import InputError
 from .scenario import Scenario
 
 MAX_CONTACT_PARTNERS = 12
+#: A tangential spring k_t couples translation and rotation: the contact-point displacement is
+#: u_i - u_j + R_i theta_i + R_j theta_j, so its mode has omega^2 = k_t (1/m_i + 1/m_j +
+#: R_i^2/I_i + R_j^2/I_j) = 3.5 k_t / m* for solid spheres (I = 2/5 m R^2). The tangential
+#: stiffness therefore enters the bound as 3.5 k_t (only when friction > 0: at mu = 0 the
+#: tangential force is capped at zero and has no stiffness).
+TANGENTIAL_ROTATIONAL = 3.5
 
 
 @dataclass(frozen=True)
@@ -45,7 +52,8 @@ def effective_shear_modulus(e1: float, nu1: float, e2: float, nu2: float) -> flo
 def _contact_stiffness(scenario: Scenario, sphere, other_material, other_radius, overlap):
     law = scenario.contact
     if law.normal_model == "hooke":
-        return float(law.normal_stiffness_N_m)
+        k_n = float(law.normal_stiffness_N_m)
+        return max(k_n, TANGENTIAL_ROTATIONAL * k_n if law.friction > 0.0 else 0.0)
     m1 = scenario.material(sphere.material)
     e_star = effective_modulus(m1.youngs_modulus_Pa, m1.poisson_ratio,
                                other_material.youngs_modulus_Pa, other_material.poisson_ratio)
@@ -55,7 +63,8 @@ def _contact_stiffness(scenario: Scenario, sphere, other_material, other_radius,
     r_star = sphere.radius_m if math.isinf(other_radius) else (
         sphere.radius_m * other_radius / (sphere.radius_m + other_radius))
     a = math.sqrt(r_star * overlap)
-    return max(2.0 * e_star * a, 8.0 * g_star * a)
+    return max(2.0 * e_star * a, TANGENTIAL_ROTATIONAL * 8.0 * g_star * a
+               if law.friction > 0.0 else 0.0)
 
 
 def critical_time_step(scenario: Scenario) -> TimeStepEstimate:
@@ -91,7 +100,9 @@ def critical_time_step(scenario: Scenario) -> TimeStepEstimate:
                 area, inertia = math.pi * rb**2, math.pi * rb**4 / 4
                 k_axial = bm.youngs_modulus_Pa * area / length
                 k_shear = bm.shear_modulus_Pa * area / length
-                row += 2.0 * max(k_axial, k_shear)
+                # shear at the bond midpoint couples to rotation like a tangential contact
+                lever = 1.0 + (length / 2) ** 2 * s.mass_kg / s.inertia_kg_m2
+                row += 2.0 * max(k_axial, lever * k_shear)
                 k_bend = bm.youngs_modulus_Pa * inertia / length
                 k_twist = bm.shear_modulus_Pa * 2 * inertia / length
                 rot += 2.0 * max(k_bend, k_twist)

@@ -1,0 +1,377 @@
+"""Curve agreement between engines: force–, overlap– and velocity–time of one sphere.
+
+For each (case, variant) and each ordered pair of engines (A, reference B) whose runs are ``ok``,
+the time series of the *sphere of interest* are read from each run directory's
+``particles.parquet`` and compared on a common time base:
+
+* the sphere of interest is the loaded sphere when the scenario has applied loads (the beam
+  tip), else the first sphere that is not fixed, else the first sphere;
+* its *direction*: the load direction when it is loaded, else the normal of the nearest wall
+  at t = 0 or the line from its nearest unbonded partner sphere (whichever is closer), else the
+  gravity direction, else z. A
+  direction along a coordinate axis uses that column (``fz_N``, ``vz_m_s``), any other the
+  projection (``fn_N``, ``vn_m_s``). On a slope (gravity not along the wall normal) the velocity
+  is taken along the down-slope direction instead;
+* the overlap comes from positions and the scenario's geometry (``scenario.json``):
+  δ = R − (x − p)·n for a wall through p with normal n, δ = R₁ + R₂ − |x₁ − x₂| for a partner,
+  clipped at 0 (the free flight before and after is kinematics, not contact).
+
+Error measure (document of record). Both series are linearly interpolated onto a uniform grid
+spanning the *overlap* of the two time ranges, with as many points as the denser series has there
+(at most :data:`MAX_POINTS`). With a the engine's and b the reference engine's samples::
+
+    max-norm error  e_max = max|a − b| / max|b|           (the Check's rel_error)
+    L2 error        e_L2  = sqrt(mean((a − b)²)) / sqrt(mean(b²))   (in the reason)
+
+The Check row: ``value`` = max|a|, ``reference`` = max|b|, ``abs_error`` = max|a − b|,
+``rel_error`` = e_max, ``tolerance_kind`` = ``rel``; ``pass`` when e_max is below the tolerance
+(:data:`CURVE_TOLERANCES`, 1 % unless a curve says otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from .pairwise import ENGINE_PREFIX, check_row, group_runs
+
+#: Tolerances as data: curve kind -> tolerance on the max-norm error (relative).
+CURVE_TOLERANCES: dict[str, float] = {"default": 0.01, "force": 0.01, "overlap": 0.01,
+                                      "velocity": 0.01}
+MAX_POINTS = 20000
+SCENARIO_FILE = "scenario.json"
+_AXES = "xyz"
+
+
+# --- reading run directories --------------------------------------------------------------
+def resolve_run_dir(run: Mapping[str, Any], out_dir: Path | None = None) -> Path | None:
+    """The run's directory: ``out_dir/runs/<name>`` first (a results folder that was moved
+    still works), then the recorded path as written."""
+    recorded = run.get("run_dir")
+    if not recorded:
+        return None
+    recorded = Path(recorded)
+    candidates = []
+    if out_dir is not None:
+        candidates += [Path(out_dir) / "runs" / recorded.name, Path(out_dir) / recorded]
+    candidates.append(recorded)
+    for c in candidates:
+        if c.is_dir():
+            return c
+    return None
+
+
+def read_scenario(run_dir: Path | None) -> dict[str, Any] | None:
+    """The run's scenario as a plain dict ("inf" strings turned into float inf), or None."""
+    if run_dir is None:
+        return None
+    path = Path(run_dir) / SCENARIO_FILE
+    try:
+        return _decode(json.loads(path.read_text()))
+    except (OSError, ValueError):
+        return None
+
+
+def read_table(run_dir: Path | None, name: str) -> pd.DataFrame | None:
+    """``<name>.parquet`` of a run directory, or None when missing, unreadable or empty."""
+    if run_dir is None:
+        return None
+    path = Path(run_dir) / f"{name}.parquet"
+    try:
+        df = pq.read_table(path).to_pandas()
+    except (OSError, ValueError, ImportError):
+        return None
+    return df if len(df) else None
+
+
+def _decode(obj: Any) -> Any:
+    if obj == "inf":
+        return math.inf
+    if obj == "-inf":
+        return -math.inf
+    if isinstance(obj, dict):
+        return {k: _decode(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_decode(v) for v in obj]
+    return obj
+
+
+# --- geometry of the scenario -------------------------------------------------------------
+def _unit(v: Iterable[float]) -> np.ndarray:
+    v = np.asarray(list(v), dtype=float)
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else np.array([0.0, 0.0, 1.0])
+
+
+def sphere_of_interest(scenario: Mapping[str, Any]) -> dict[str, Any]:
+    spheres = scenario["spheres"]
+    loaded = {ld["sphere_id"] for ld in scenario.get("loads") or []}
+    for s in spheres:
+        if s["id"] in loaded:
+            return s
+    for s in spheres:
+        if not s.get("fixed"):
+            return s
+    return spheres[0]
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """What the curves of one scenario are measured along."""
+
+    sphere: dict[str, Any]
+    force_dir: np.ndarray
+    velocity_dir: np.ndarray
+    wall: dict[str, Any] | None = None
+    partner: dict[str, Any] | None = None
+
+    @property
+    def partner_kind(self) -> str | None:
+        return "wall" if self.wall else ("sphere" if self.partner else None)
+
+
+def scenario_geometry(scenario: Mapping[str, Any]) -> Geometry:
+    s = sphere_of_interest(scenario)
+    x0 = np.asarray(s["position_m"], dtype=float)
+    r = float(s["radius_m"])
+    wall, partner = None, None
+    best = math.inf
+    loads = [ld for ld in scenario.get("loads") or [] if ld["sphere_id"] == s["id"]]
+    for w in [] if loads else scenario.get("walls") or []:
+        n = _unit(w["normal"])
+        gap = float(np.dot(x0 - np.asarray(w["point_m"], float), n)) - r
+        if gap < best:
+            best, wall = gap, w
+    bonded = {(b["i"], b["j"]) for b in scenario.get("bonds") or []}
+    for p in [] if loads else scenario["spheres"]:
+        if p["id"] == s["id"] or (s["id"], p["id"]) in bonded or (p["id"], s["id"]) in bonded:
+            continue
+        gap = float(np.linalg.norm(x0 - np.asarray(p["position_m"], float))) - r - float(
+            p["radius_m"])
+        if gap < best:
+            best, wall, partner = gap, None, p
+    gravity = np.asarray(scenario.get("gravity_m_s2") or (0, 0, 0), dtype=float)
+    if wall is not None:
+        n = _unit(wall["normal"])
+    elif partner is not None:
+        n = _unit(x0 - np.asarray(partner["position_m"], float))
+    elif loads:
+        n = _unit(loads[0]["direction"])
+    elif np.linalg.norm(gravity) > 0:
+        n = _unit(-gravity)
+    else:
+        n = np.array([0.0, 0.0, 1.0])
+    v_dir = n
+    if wall is not None and np.linalg.norm(gravity) > 0:
+        tangential = gravity - np.dot(gravity, n) * n
+        if np.linalg.norm(tangential) > 1e-9 * np.linalg.norm(gravity):
+            v_dir = _unit(tangential)
+    return Geometry(sphere=s, force_dir=n, velocity_dir=v_dir, wall=wall, partner=partner)
+
+
+def _axis(direction: np.ndarray) -> int | None:
+    k = int(np.argmax(np.abs(direction)))
+    return k if abs(abs(direction[k]) - 1.0) < 1e-12 else None
+
+
+def _component(df: pd.DataFrame, prefix: str, suffix: str, direction: np.ndarray
+               ) -> tuple[str, np.ndarray]:
+    k = _axis(direction)
+    if k is not None:
+        col = f"{prefix}{_AXES[k]}_{suffix}"
+        return col, df[col].to_numpy(dtype=float)
+    cols = [f"{prefix}{a}_{suffix}" for a in _AXES]
+    return f"{prefix}n_{suffix}", df[cols].to_numpy(dtype=float) @ direction
+
+
+def overlap_series(particles: pd.DataFrame, geom: Geometry) -> np.ndarray | None:
+    """δ(t) of the sphere of interest against its wall or partner, clipped at 0, or None."""
+    s = particles[particles["id"] == geom.sphere["id"]].sort_values("t_s")
+    x = s[["x_m", "y_m", "z_m"]].to_numpy(dtype=float)
+    r = float(geom.sphere["radius_m"])
+    if geom.wall is not None:
+        n = _unit(geom.wall["normal"])
+        delta = r - (x - np.asarray(geom.wall["point_m"], float)) @ n
+    elif geom.partner is not None:
+        p = particles[particles["id"] == geom.partner["id"]].sort_values("t_s")
+        if len(p) != len(s) or not np.allclose(p["t_s"].to_numpy(), s["t_s"].to_numpy()):
+            return None
+        xp = p[["x_m", "y_m", "z_m"]].to_numpy(dtype=float)
+        delta = r + float(geom.partner["radius_m"]) - np.linalg.norm(x - xp, axis=1)
+    else:
+        return None
+    return np.clip(delta, 0.0, None)
+
+
+@dataclass(frozen=True)
+class Series:
+    name: str        # observable name, e.g. "curve:fz_N(t)"
+    kind: str        # force | overlap | velocity
+    unit: str
+    t: np.ndarray
+    y: np.ndarray
+
+
+def run_series(particles: pd.DataFrame, scenario: Mapping[str, Any]) -> list[Series]:
+    """The force–, overlap– and velocity–time series of the sphere of interest."""
+    geom = scenario_geometry(scenario)
+    s = particles[particles["id"] == geom.sphere["id"]].sort_values("t_s")
+    if len(s) == 0:
+        return []
+    t = s["t_s"].to_numpy(dtype=float)
+    out = []
+    col, f = _component(s, "f", "N", geom.force_dir)
+    out.append(Series(f"curve:{col}(t)", "force", "N", t, f))
+    delta = overlap_series(particles, geom)
+    if delta is not None:
+        out.append(Series("curve:overlap_m(t)", "overlap", "m", t, delta))
+    col, v = _component(s, "v", "m_s", geom.velocity_dir)
+    out.append(Series(f"curve:{col}(t)", "velocity", "m/s", t, v))
+    return out
+
+
+# --- comparing two curves -----------------------------------------------------------------
+@dataclass(frozen=True)
+class CurveError:
+    t0: float
+    t1: float
+    n_points: int
+    max_abs_a: float
+    max_abs_b: float
+    max_abs_diff: float
+    max_norm: float | None   # max|a-b| / max|b|
+    l2_norm: float | None    # ||a-b||_2 / ||b||_2
+
+
+def curve_error(ta: np.ndarray, a: np.ndarray, tb: np.ndarray, b: np.ndarray,
+                max_points: int = MAX_POINTS) -> CurveError | None:
+    """Normalised errors of curve a against reference b on the overlap of their time ranges
+    (linear interpolation onto a uniform grid); None when the ranges do not overlap."""
+    ta, a, tb, b = (np.asarray(v, dtype=float) for v in (ta, a, tb, b))
+    ia, ib = np.argsort(ta, kind="stable"), np.argsort(tb, kind="stable")
+    ta, a, tb, b = ta[ia], a[ia], tb[ib], b[ib]
+    t0, t1 = max(ta[0], tb[0]), min(ta[-1], tb[-1])
+    if not t1 > t0:
+        return None
+    n = max(int(np.count_nonzero((ta >= t0) & (ta <= t1))),
+            int(np.count_nonzero((tb >= t0) & (tb <= t1))), 2)
+    grid = np.linspace(t0, t1, min(n, max_points))
+    ya, yb = np.interp(grid, ta, a), np.interp(grid, tb, b)
+    diff = ya - yb
+    max_b = float(np.max(np.abs(yb)))
+    rms_b = float(np.sqrt(np.mean(yb * yb)))
+    max_diff = float(np.max(np.abs(diff)))
+    return CurveError(t0=float(t0), t1=float(t1), n_points=len(grid),
+                      max_abs_a=float(np.max(np.abs(ya))), max_abs_b=max_b,
+                      max_abs_diff=max_diff,
+                      max_norm=max_diff / max_b if max_b > 0 else None,
+                      l2_norm=float(np.sqrt(np.mean(diff * diff))) / rms_b if rms_b > 0
+                      else None)
+
+
+def _tolerance(kind: str, tolerances: Mapping[str, float]) -> float:
+    return float(tolerances.get(kind, tolerances.get("default", CURVE_TOLERANCES["default"])))
+
+
+def load_run_series(run: Mapping[str, Any], out_dir: Path | None) -> tuple[list[Series], str]:
+    """(series, "") or ([], why not)."""
+    run_dir = resolve_run_dir(run, out_dir)
+    if run_dir is None:
+        return [], f"{run['engine']}: run directory {run.get('run_dir')!r} not found"
+    scenario = read_scenario(run_dir)
+    if scenario is None:
+        return [], f"{run['engine']}: no readable {SCENARIO_FILE} in {run_dir.name}"
+    particles = read_table(run_dir, "particles")
+    if particles is None:
+        return [], f"{run['engine']}: no particles.parquet rows in {run_dir.name}"
+    return run_series(particles, scenario), ""
+
+
+def curve_checks(summary: Mapping[str, Any], out_dir: Path | None, *,
+                 tolerances: Mapping[str, float] = CURVE_TOLERANCES) -> list[dict[str, Any]]:
+    """Check rows ``curve:<column>(t)`` for every (case, variant, engine, reference engine)."""
+    rows: list[dict[str, Any]] = []
+    cache: dict[int, tuple[list[Series], str]] = {}
+
+    def series_of(run):
+        if id(run) not in cache:
+            cache[id(run)] = (load_run_series(run, out_dir) if run.get("status") == "ok"
+                              else ([], ""))
+        return cache[id(run)]
+
+    for (case, variant), group in group_runs(summary.get("runs", [])).items():
+        if len(group) < 2:
+            continue
+        names: list[tuple[str, str]] = []   # (name, kind) in first-seen order
+        for run in group:
+            for s in series_of(run)[0]:
+                if (s.name, s.kind) not in names:
+                    names.append((s.name, s.kind))
+        if not names:
+            continue
+        for run_a in group:
+            for run_b in group:
+                if run_a["engine"] == run_b["engine"]:
+                    continue
+                for name, kind in names:
+                    rows.append(_curve_row(case, variant, run_a, run_b, name, kind,
+                                           series_of, tolerances))
+    return rows
+
+
+def _curve_row(case, variant, run_a, run_b, name, kind, series_of, tolerances):
+    a_name, b_name = run_a["engine"], run_b["engine"]
+    base = dict(case=case, variant=variant, engine=a_name, observable=name,
+                reference_kind=f"{ENGINE_PREFIX}{b_name}", tolerance=_tolerance(kind, tolerances),
+                tolerance_kind="rel")
+    for run, role in ((run_a, ""), (run_b, "reference engine ")):
+        status = run.get("status")
+        if status != "ok":
+            why = f"{role}{run['engine']} run {status}" + (
+                f": {run['reason']}" if run.get("reason") else "")
+            if role:
+                verdict = "not-comparable"
+            elif status == "unsupported":
+                verdict = "unsupported"
+            else:
+                verdict = ("not-comparable" if status == "unstable" and
+                           run.get("status_expected") else "error")
+            return check_row(**base, verdict=verdict, reason=why)
+    series_a, why_a = series_of(run_a)
+    series_b, why_b = series_of(run_b)
+    sa = next((s for s in series_a if s.name == name), None)
+    sb = next((s for s in series_b if s.name == name), None)
+    if sa is None or sb is None:
+        why = why_a or why_b or (f"{a_name if sa is None else b_name} has no {name} "
+                                 f"(a different sphere or geometry)")
+        return check_row(**base, verdict="not-comparable", reason=why)
+    err = curve_error(sa.t, sa.y, sb.t, sb.y)
+    if err is None:
+        return check_row(**base, verdict="not-comparable",
+                         reason=f"time ranges of {a_name} and {b_name} do not overlap")
+    span = (f"over t = {err.t0:.6g}..{err.t1:.6g} s ({err.n_points} points); "
+            f"max-norm error {_pct(err.max_norm)}, L2 error {_pct(err.l2_norm)}")
+    tol = base["tolerance"]
+    if err.max_norm is None:
+        ok = err.max_abs_diff == 0.0
+        reason = f"reference curve is identically 0; max|a-b| = {err.max_abs_diff:.3g} {span}"
+    else:
+        ok = err.max_norm < tol
+        reason = (f"{a_name} vs {b_name} {span}" if ok else
+                  f"{a_name} vs {b_name}: max|a-b|/max|b| = {err.max_norm:.3%} >= tolerance "
+                  f"{tol:.3%} {span}")
+    return check_row(**base, value=err.max_abs_a, reference=err.max_abs_b,
+                     abs_error=err.max_abs_diff, rel_error=err.max_norm,
+                     verdict="pass" if ok else "fail", reason=reason)
+
+
+def _pct(x: float | None) -> str:
+    return "undefined" if x is None else f"{x:.3%}"

@@ -1,0 +1,504 @@
+"""What a case is made of: parameters, observables, tolerances and references as data, and a
+small :class:`Case` base that turns ``--set`` values into a validated parameter dict, a
+Scenario, observables and Check rows.
+
+A case module defines one subclass with its name, description, own parameters, case defaults
+of the common parameters (DESIGN.md), observables and tolerances, and implements
+``_scenario`` (the geometry), ``time_scale`` (the contact time the default time step
+resolves), ``default_duration``, ``observe`` and ``theory``.
+
+``Tolerance`` and ``Reference`` are defined in :mod:`comparisons.checks` (comparisons/ must not
+import workbench/) and re-exported here.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+from comparisons.checks import Check, Reference, Tolerance, error_check, make_check
+
+from .. import damping, timestep
+from ..errors import InputError
+from ..scenario import ContactLaw, Material, Scenario
+from ..trajectory import Trajectory
+from . import theory as th
+
+__all__ = ["Parameter", "Observable", "Tolerance", "Reference", "Case", "common_parameters",
+           "COMMON_PARAMETER_NAMES"]
+
+Kind = Literal["float", "int", "bool", "choice"]
+
+
+def _num(x: float) -> str:
+    """A bound as text: inf, -inf, integers without a fraction, else repr."""
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return str(int(x)) if float(x).is_integer() else repr(float(x))
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A case parameter: SI unit in the name, default, allowed range, one-line meaning.
+
+    ``optional`` parameters may be ``None`` (written ``auto``): the case chooses (a time step,
+    a duration, a load derived from the theory).
+    """
+
+    name: str
+    default: Any
+    unit: str
+    meaning: str
+    kind: Kind = "float"
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = True  # with high = inf: False admits inf (the rigid wall)
+    choices: tuple[str, ...] = ()
+    optional: bool = False
+
+    @property
+    def range(self) -> str:
+        """The allowed values as text, e.g. ``(0, 1]``, ``hertz|hooke``, ``true|false``."""
+        if self.kind == "bool":
+            text = "true|false"
+        elif self.kind == "choice":
+            text = "|".join(self.choices)
+        else:
+            lb = "(" if self.low_open or math.isinf(self.low) else "["
+            rb = ")" if self.high_open else "]"
+            text = f"{lb}{_num(self.low)}, {_num(self.high)}{rb}"
+            if self.kind == "int":
+                text = "integer in " + text
+        return text + (" or auto" if self.optional else "")
+
+    @property
+    def _inf_allowed(self) -> bool:
+        return self.kind == "float" and math.isinf(self.high) and not self.high_open
+
+    def _error(self, value: Any, hint: str = "") -> InputError:
+        what = {"float": "a number in ", "int": "", "bool": "", "choice": "one of "}[self.kind]
+        return InputError(self.name, value, what + self.range, hint)
+
+    def parse(self, raw: Any) -> Any:
+        """The typed value of a ``--set`` string (or of a value already typed)."""
+        if raw is None or isinstance(raw, str) and raw.strip().lower() in ("auto", "none"):
+            if self.optional:
+                return None
+            raise self._error(raw)
+        if self.kind == "bool":
+            if isinstance(raw, bool):
+                return raw
+            if isinstance(raw, str) and raw.strip().lower() in ("true", "false"):
+                return raw.strip().lower() == "true"
+            raise self._error(raw, "booleans are written true or false")
+        if self.kind == "choice":
+            if isinstance(raw, str) and raw.strip() in self.choices:
+                return raw.strip()
+            close = difflib.get_close_matches(str(raw), self.choices, n=1)
+            raise self._error(raw, f"did you mean {close[0]!r}?" if close else "")
+        if isinstance(raw, bool):
+            raise self._error(raw)
+        if self.kind == "int":
+            try:
+                if isinstance(raw, str):
+                    value = int(raw.strip())
+                elif isinstance(raw, float) and raw.is_integer():
+                    value = int(raw)
+                elif isinstance(raw, int):
+                    value = raw
+                else:
+                    raise ValueError(raw)
+            except ValueError as exc:
+                raise self._error(raw, "an integer") from exc
+        else:
+            try:
+                value = float(raw.strip() if isinstance(raw, str) else raw)
+            except (TypeError, ValueError) as exc:
+                raise self._error(raw) from exc
+            if math.isnan(value):
+                raise self._error(raw)
+        ok_low = value > self.low if self.low_open else value >= self.low
+        ok_high = value < self.high if self.high_open else value <= self.high
+        if math.isinf(value) and not (self._inf_allowed and value > 0):
+            ok_high = ok_low = False
+        if not (ok_low and ok_high):
+            raise self._error(raw)
+        return value
+
+    def format(self, value: Any) -> str:
+        """The value as written in a variant name: floats in repr, inf, true/false, auto."""
+        if value is None:
+            return "auto"
+        if self.kind == "bool":
+            return "true" if value else "false"
+        if self.kind == "float":
+            return "inf" if math.isinf(value) and value > 0 else repr(float(value))
+        return str(value)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``workbench cases --json`` entry (strict JSON: inf is the string "inf")."""
+        default = self.default
+        if isinstance(default, float) and math.isinf(default):
+            default = "inf"
+        return {"name": self.name, "default": default, "unit": self.unit, "range": self.range,
+                "meaning": self.meaning}
+
+
+@dataclass(frozen=True)
+class Observable:
+    name: str
+    unit: str
+    meaning: str
+
+    def to_dict(self) -> dict[str, str]:
+        return {"name": self.name, "unit": self.unit, "meaning": self.meaning}
+
+
+def _p(name, default, unit, meaning, **kw) -> Parameter:
+    return Parameter(name, default, unit, meaning, **kw)
+
+
+def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
+    """The parameters common to all cases (DESIGN.md), with the case's defaults."""
+    base = (
+        _p("radius_m", 0.01, "m", "sphere radius", low=0.0, low_open=True),
+        _p("density_kg_m3", 2500.0, "kg/m3", "sphere density", low=0.0, low_open=True),
+        _p("youngs_modulus_Pa", 7e10, "Pa", "sphere Young's modulus", low=0.0, low_open=True),
+        _p("poisson_ratio", 0.25, "1", "sphere Poisson's ratio", low=-1.0, high=0.5,
+           low_open=True, high_open=True),
+        _p("wall_youngs_modulus_Pa", math.inf, "Pa",
+           "wall Young's modulus; inf is a rigid wall (E* = E/(1-nu^2))", low=0.0,
+           low_open=True, high_open=False),
+        _p("wall_poisson_ratio", 0.25, "1", "wall Poisson's ratio", low=-1.0, high=0.5,
+           low_open=True, high_open=True),
+        _p("normal_model", "hertz", "", "normal contact law: Hertz or linear (Hooke) spring",
+           kind="choice", choices=("hertz", "hooke")),
+        _p("normal_stiffness_N_m", None, "N/m", "linear normal stiffness k_n (hooke only; "
+           "required there)", low=0.0, low_open=True, optional=True),
+        _p("restitution", 1.0, "1", "coefficient of restitution e the damping is derived from",
+           low=0.0, high=1.0, low_open=True, high_open=False),
+        _p("friction", 0.0, "1", "Coulomb friction coefficient mu", low=0.0),
+        _p("rolling_friction", 0.0, "1", "rolling friction coefficient mu_r (torque "
+           "mu_r R* F_n)", low=0.0),
+        _p("gravity_m_s2", 0.0, "m/s2", "magnitude of gravity (direction set by the case)",
+           low=0.0, high_open=True),
+        _p("tension_at_separation", False, "", "let the damping force pull at the end of "
+           "contact (false: the normal force is clamped at zero)", kind="bool"),
+        _p("damping_law", "clamp_corrected", "", "how the damping follows from e: standard "
+           "ln-e law, or the zeta* that makes a clamped contact rebound with exactly e",
+           kind="choice", choices=("standard", "clamp_corrected")),
+        _p("dt_s", None, "s", "time step (auto: the case's choice, >= 100 steps per contact)",
+           low=0.0, low_open=True, optional=True),
+        _p("dt_fraction", None, "1", "time step as a fraction of the critical step dt_crit",
+           low=0.0, low_open=True, optional=True),
+        _p("force_dt", False, "", "run even with a time step above dt_crit (expect an "
+           "instability)", kind="bool"),
+        _p("duration_s", None, "s", "simulated time (auto: the case's choice)", low=0.0,
+           low_open=True, optional=True),
+    )
+    unknown = set(defaults) - {p.name for p in base}
+    if unknown:
+        raise ValueError(f"not common parameters: {sorted(unknown)}")
+    return tuple(replace(p, default=defaults[p.name]) if p.name in defaults else p
+                 for p in base)
+
+
+COMMON_PARAMETER_NAMES = tuple(p.name for p in common_parameters())
+
+#: The default time step never exceeds this fraction of dt_crit.
+MAX_DEFAULT_DT_FRACTION = 0.5
+
+
+class Case:
+    """A named benchmark. Subclasses set the class attributes and implement the hooks."""
+
+    name: str = ""
+    description: str = ""
+    #: Case defaults of the common parameters.
+    common_defaults: Mapping[str, Any] = {}
+    own_parameters: tuple[Parameter, ...] = ()
+    observables: tuple[Observable, ...] = ()
+    tolerances: Mapping[str, Tolerance] = {}
+    #: engine -> observable -> why that engine's model cannot be compared with the reference.
+    model_differences: Mapping[str, Mapping[str, str]] = {}
+    #: observable -> why it can be missing from a run (the reason of a "not measured" fail).
+    not_measured: Mapping[str, str] = {}
+    #: Teaching variants (``--set`` overrides) the default suite may add to the default one.
+    teaching_variants: tuple[Mapping[str, str], ...] = ()
+    #: The default time step resolves ``time_scale(params)`` with this many steps.
+    steps_per_contact: int = 200
+
+    def __init__(self) -> None:
+        self.parameters: tuple[Parameter, ...] = (common_parameters(**self.common_defaults)
+                                                  + self.own_parameters)
+        names = [p.name for p in self.parameters]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{self.name}: duplicate parameter names")
+        self._by_name = {p.name: p for p in self.parameters}
+
+    def __repr__(self) -> str:
+        return f"<case {self.name}>"
+
+    # --- parameters ----------------------------------------------------------------------
+    def parameter(self, name: str) -> Parameter:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            close = difflib.get_close_matches(name, list(self._by_name), n=3)
+            hint = f"did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+            raise InputError(name, None, f"a parameter of case {self.name}: "
+                             + ", ".join(self._by_name), hint) from None
+
+    @property
+    def defaults(self) -> dict[str, Any]:
+        return {p.name: p.default for p in self.parameters}
+
+    def resolve(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """Every parameter with its typed value: the defaults, then ``overrides`` (strings
+        from ``--set P=V`` or typed values), validated one by one and in combination."""
+        params = self.defaults
+        for key, raw in (overrides or {}).items():
+            params[key] = self.parameter(key).parse(raw)
+        self._validate_common(params)
+        self.validate(params)
+        return params
+
+    def _validate_common(self, p: dict[str, Any]) -> None:
+        if p["normal_model"] == "hooke" and p["normal_stiffness_N_m"] is None:
+            raise InputError("normal_stiffness_N_m", None, "a positive number in N/m "
+                             "(normal_model=hooke needs it)")
+        if p["normal_model"] == "hertz" and p["normal_stiffness_N_m"] is not None:
+            raise InputError("normal_stiffness_N_m", p["normal_stiffness_N_m"],
+                             "auto unless normal_model=hooke (Hertz derives its stiffness from "
+                             "the moduli)", "set normal_model=hooke to use a linear spring")
+        if p["damping_law"] == "clamp_corrected" and p["tension_at_separation"]:
+            raise InputError("tension_at_separation", True,
+                             "false with damping_law=clamp_corrected (it corrects the damping "
+                             "for a force clamped at zero)",
+                             "set damping_law=standard to let the contact pull")
+        if p["dt_s"] is not None and p["dt_fraction"] is not None:
+            raise InputError("dt_fraction", p["dt_fraction"],
+                             f"auto when dt_s is given (dt_s={p['dt_s']!r}); give one of them")
+
+    def validate(self, params: dict[str, Any]) -> None:
+        """Case-specific checks of combinations; raise InputError naming the parameter."""
+
+    def variant(self, params: Mapping[str, Any]) -> str:
+        """``default``, or the parameters that differ from the defaults as ``name=value``,
+        sorted by name, comma-joined, floats in repr (DESIGN.md)."""
+        params = self.resolve(params)
+        diff = [f"{p.name}={p.format(params[p.name])}" for p in
+                sorted(self.parameters, key=lambda q: q.name) if params[p.name] != p.default]
+        return ",".join(diff) or "default"
+
+    # --- scenario ------------------------------------------------------------------------
+    def _scenario(self, params: dict[str, Any], dt_s: float, duration_s: float,
+                  output_every: int) -> Scenario:
+        raise NotImplementedError
+
+    def time_scale(self, params: dict[str, Any]) -> float:
+        """The contact time the default time step resolves with ``steps_per_contact`` steps."""
+        raise NotImplementedError
+
+    def default_dt(self, params: dict[str, Any], estimate: timestep.TimeStepEstimate) -> float:
+        return min(self.time_scale(params) / self.steps_per_contact,
+                   MAX_DEFAULT_DT_FRACTION * estimate.dt_crit_s)
+
+    def default_duration(self, params: dict[str, Any], dt_s: float) -> float:
+        raise NotImplementedError
+
+    def output_every(self, params: dict[str, Any], dt_s: float) -> int:
+        return 1
+
+    def time_step(self, params: Mapping[str, Any]) -> tuple[float, timestep.TimeStepEstimate,
+                                                            str | None]:
+        """(dt, critical-step estimate, the parameter that set dt or None for the default)."""
+        params = self.resolve(params)
+        provisional = self._scenario(params, 1.0, 1.0, 1)
+        est = timestep.critical_time_step(provisional)
+        if params["dt_s"] is not None:
+            return params["dt_s"], est, "dt_s"
+        if params["dt_fraction"] is not None:
+            return params["dt_fraction"] * est.dt_crit_s, est, "dt_fraction"
+        return self.default_dt(params, est), est, None
+
+    def build(self, params: Mapping[str, Any]) -> Scenario:
+        """The Scenario of these parameters; a time step above dt_crit is refused (naming the
+        parameter that set it) unless ``force_dt=true``."""
+        params = self.resolve(params)
+        dt, _, source = self.time_step(params)
+        duration = params["duration_s"] or self.default_duration(params, dt)
+        scenario = self._scenario(params, dt, duration, self.output_every(params, dt))
+        try:
+            timestep.check_time_step(scenario)
+        except InputError as exc:
+            if source is None:
+                raise
+            raise InputError(source, params[source], exc.allowed, exc.hint) from exc
+        return scenario
+
+    def expected_status(self, params: Mapping[str, Any]) -> str:
+        """``unstable`` for a teaching variant run above dt_crit with force_dt, else ``ok``."""
+        dt, est, _ = self.time_step(params)
+        return "unstable" if dt > est.dt_crit_s else "ok"
+
+    # --- observables and references ------------------------------------------------------
+    def observe(self, trajectory: Trajectory, scenario: Scenario,
+                params: Mapping[str, Any]) -> dict[str, float]:
+        raise NotImplementedError
+
+    def theory(self, params: Mapping[str, Any]) -> dict[str, Reference]:
+        raise NotImplementedError
+
+    def extra_references(self, params: Mapping[str, Any]) -> list[tuple[str, Reference]]:
+        """Second, informative references (``kind`` ``theory:<name>``) as (observable, ref)."""
+        return []
+
+    def tolerance_for(self, observable: str, params: Mapping[str, Any]) -> Tolerance:
+        return self.tolerances[observable]
+
+    def engine_differences(self, params: Mapping[str, Any], engine: str) -> Mapping[str, str]:
+        """observable -> reason, for the observables this engine's model cannot reproduce."""
+        return self.model_differences.get(engine, {})
+
+    def checks(self, params: Mapping[str, Any], observables: Mapping[str, float | None],
+               engine: str, variant: str | None = None) -> list[Check]:
+        """One Check row per observable against its reference (plus the extra references)."""
+        params = self.resolve(params)
+        variant = variant or self.variant(params)
+        refs = self.theory(params)
+        diffs = self.engine_differences(params, engine)
+        pairs = [(o.name, refs.get(o.name, Reference(math.nan, valid=False,
+                                                     reason="no reference")))
+                 for o in self.observables] + self.extra_references(params)
+        rows = []
+        for name, ref in pairs:
+            tol = self.tolerance_for(name, params)
+            common = dict(case=self.name, variant=variant, engine=engine, observable=name)
+            if name not in observables:
+                rows.append(error_check(**common, reason="observable not produced by the run's "
+                                        "analysis", reference=ref, tolerance=tol))
+                continue
+            rows.append(make_check(**common, value=observables[name], reference=ref,
+                                   tolerance=tol, not_comparable_reason=diffs.get(name, ""),
+                                   not_measured_reason=self.not_measured.get(name, "")))
+        return rows
+
+    # --- descriptions --------------------------------------------------------------------
+    def describe(self) -> dict[str, Any]:
+        """The ``workbench cases --json`` entry."""
+        return {"name": self.name, "description": self.description,
+                "parameters": [p.to_dict() for p in self.parameters],
+                "observables": [o.to_dict() for o in self.observables]}
+
+    def explain(self, params: Mapping[str, Any]) -> dict[str, Any]:
+        """Derived numbers for ``workbench explain``: time step, critical step, steps, theory."""
+        params = self.resolve(params)
+        dt, est, source = self.time_step(params)
+        duration = params["duration_s"] or self.default_duration(params, dt)
+        refs = self.theory(params)
+        return _json_safe({
+            "case": self.name, "variant": self.variant(params),
+            "dt_s": dt, "dt_source": source or "case default",
+            "dt_crit_s": est.dt_crit_s, "dt_crit_limited_by": est.limited_by,
+            "rayleigh_time_s": est.rayleigh_s, "time_scale_s": self.time_scale(params),
+            "steps_per_time_scale": self.time_scale(params) / dt,
+            "duration_s": duration, "n_steps": max(1, round(duration / dt)),
+            "output_every": self.output_every(params, dt),
+            "expected_status": "unstable" if dt > est.dt_crit_s else "ok",
+            "references": {k: {"value": r.value, "kind": r.kind, "valid": r.valid,
+                               "reason": r.reason} for k, r in refs.items()},
+        })
+
+
+def _json_safe(obj: Any) -> Any:
+    """Strict JSON: NaN becomes None, infinities the strings "inf" / "-inf"."""
+    if isinstance(obj, float):
+        if math.isnan(obj):
+            return None
+        if math.isinf(obj):
+            return "inf" if obj > 0 else "-inf"
+        return obj
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+# --- helpers shared by the contact cases ------------------------------------------------------
+def sphere_material(p: Mapping[str, Any]) -> Material:
+    return Material("sphere", p["youngs_modulus_Pa"], p["poisson_ratio"])
+
+
+def wall_material(p: Mapping[str, Any]) -> Material:
+    return Material("wall", p["wall_youngs_modulus_Pa"], p["wall_poisson_ratio"])
+
+
+def contact_law(p: Mapping[str, Any]) -> ContactLaw:
+    return ContactLaw(normal_model=p["normal_model"], restitution=p["restitution"],
+                      friction=p["friction"], rolling_friction=p["rolling_friction"],
+                      tension_at_separation=p["tension_at_separation"],
+                      damping_law=p["damping_law"],
+                      normal_stiffness_N_m=p["normal_stiffness_N_m"])
+
+
+def sphere_mass(p: Mapping[str, Any]) -> float:
+    return 4.0 / 3.0 * math.pi * p["radius_m"] ** 3 * p["density_kg_m3"]
+
+
+@dataclass(frozen=True)
+class ContactConstants:
+    """E*, G*, R*, m* of one contact (physics.md §0)."""
+
+    e_star: float
+    g_star: float
+    r_star: float
+    m_star: float
+
+
+def contact_constants(p: Mapping[str, Any], geometry: str) -> ContactConstants:
+    """``sphere_wall``: the sphere against the wall material; ``sphere_sphere``: two identical
+    spheres (R* = R/2, m* = m/2)."""
+    e, nu, r, m = p["youngs_modulus_Pa"], p["poisson_ratio"], p["radius_m"], sphere_mass(p)
+    if geometry == "sphere_wall":
+        ew, nuw = p["wall_youngs_modulus_Pa"], p["wall_poisson_ratio"]
+        return ContactConstants(th.effective_modulus(e, nu, ew, nuw),
+                                th.effective_shear_modulus(e, nu, ew, nuw), r, m)
+    return ContactConstants(th.effective_modulus(e, nu, e, nu),
+                            th.effective_shear_modulus(e, nu, e, nu), r / 2.0, m / 2.0)
+
+
+def damping_ratio(p: Mapping[str, Any]) -> float:
+    """ζ of these parameters (damping.damping_ratio)."""
+    return damping.damping_ratio(p["restitution"], p["damping_law"])
+
+
+def impact_numbers(p: Mapping[str, Any], geometry: str, speed_m_s: float) -> th.ImpactNumbers:
+    """The exact (damped) impact at relative normal speed ``speed_m_s``."""
+    c = contact_constants(p, geometry)
+    return th.damped_impact(p["normal_model"], damping_ratio(p),
+                            not p["tension_at_separation"], m_star=c.m_star, v=speed_m_s,
+                            e_star=c.e_star, r_star=c.r_star, k=p["normal_stiffness_N_m"])
+
+
+def expected_restitution(p: Mapping[str, Any]) -> float:
+    return damping.expected_restitution(p["restitution"], p["damping_law"],
+                                        p["tension_at_separation"])
+
+
+#: Gravity may act during a measured impact while g t_c / v_impact stays below this.
+GRAVITY_VALIDITY = 5e-4
+
+
+def gravity_reason(g: float, t_c: float, v: float) -> str:
+    """Empty when g t_c / v ≤ 5e-4, else why an impact reference is not comparable."""
+    ratio = g * t_c / v
+    if ratio <= GRAVITY_VALIDITY:
+        return ""
+    return (f"gravity acts during the contact: g t_c / v_impact = {ratio:.3g} > "
+            f"{GRAVITY_VALIDITY:g}, so the gravity-free reference does not apply")

@@ -1,0 +1,163 @@
+"""``elastic_impact``: a head-on normal impact against the Hertz (or Hooke) closed forms.
+
+Geometry ``sphere_sphere``: two identical spheres on the x axis approach head-on, **each** at
+``velocity_m_s`` (relative speed 2v). ``sphere_wall``: one sphere falls along −z onto the
+plane z = 0 at ``velocity_m_s``. Both start with a gap closed in a tenth of the contact time.
+
+Defaults: Chung & Ooi (2011) test 1, glass (E = 4.8e10 Pa, ν = 0.2, ρ = 2800 kg/m³, R = 10 mm,
+±10 m/s): δ_max = 274.11 µm, F_max = 10.697 kN, t_c = 40.34 µs (physics.md §1.1). The time step
+is t_c/200 (F_max sampled to 0.002 %, physics.md §1.2), the run 1.3 t_c: about 260 steps.
+
+References (physics.md §1, §2): elastic Hertz/Hooke closed forms; with e < 1 the exact damped
+impact of :func:`theory.scaled_contact` (the same damping law the engines are given, clamped or
+not). With gravity on the wall geometry the gravity-free reference holds while
+g t_c / v ≤ 5e-4 (the impact speed includes the fall through the gap).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from comparisons import observables as obs
+
+from ..scenario import Scenario, Sphere, Wall
+from ..trajectory import Trajectory
+from .base import (
+    Case,
+    Observable,
+    Parameter,
+    Reference,
+    Tolerance,
+    contact_law,
+    expected_restitution,
+    gravity_reason,
+    impact_numbers,
+    sphere_material,
+    wall_material,
+)
+
+#: The gap at release is closed in this fraction of the contact time.
+PRE_CONTACT = 0.1
+#: The run continues this fraction of the contact time after the contact ends.
+POST_CONTACT = 0.2
+
+
+class ElasticImpact(Case):
+    name = "elastic_impact"
+    description = ("Head-on normal impact, sphere-sphere or sphere-wall, against the Hertz "
+                   "(Hooke) closed forms: contact time, largest overlap and force, rebound.")
+    common_defaults = {"radius_m": 0.01, "density_kg_m3": 2800.0, "youngs_modulus_Pa": 4.8e10,
+                       "poisson_ratio": 0.2, "wall_poisson_ratio": 0.2, "restitution": 1.0,
+                       "friction": 0.0, "gravity_m_s2": 0.0}
+    own_parameters = (
+        Parameter("geometry", "sphere_sphere", "", "sphere_sphere: two identical spheres "
+                  "approach head-on, each at velocity_m_s; sphere_wall: one sphere hits the "
+                  "wall at velocity_m_s", kind="choice",
+                  choices=("sphere_sphere", "sphere_wall")),
+        Parameter("velocity_m_s", 10.0, "m/s", "approach speed of each sphere", low=0.0,
+                  low_open=True),
+    )
+    observables = (
+        Observable("contact_time_s", "s", "time between the interpolated zero crossings of "
+                   "the overlap (from positions)"),
+        Observable("max_overlap_m", "m", "largest overlap during the contact (parabolic "
+                   "refinement of the samples)"),
+        Observable("max_normal_force_N", "N", "largest contact force along the normal during "
+                   "the contact"),
+        Observable("rebound_ratio", "1", "normal relative speed at the end of contact over "
+                   "that at its start (each from the free-flight rows outside the contact)"),
+    )
+    tolerances = {"contact_time_s": Tolerance(0.01), "max_overlap_m": Tolerance(0.005),
+                  "max_normal_force_N": Tolerance(0.005), "rebound_ratio": Tolerance(0.001)}
+    not_measured = {k: "no complete contact in the run (the overlap did not rise above zero "
+                       "and return)" for k in ("contact_time_s", "max_overlap_m",
+                                               "max_normal_force_N", "rebound_ratio")}
+    teaching_variants = (
+        {"geometry": "sphere_wall"},
+        {"normal_model": "hooke", "normal_stiffness_N_m": "30000000.0"},
+        {"dt_fraction": "1.5", "force_dt": "true"},
+    )
+
+    # --- geometry ------------------------------------------------------------------------
+    def _speeds(self, p: Mapping[str, Any]) -> tuple[float, float]:
+        """(relative normal speed at first touch, gap at release)."""
+        v = p["velocity_m_s"]
+        if p["geometry"] == "sphere_sphere":
+            t_c = impact_numbers(p, "sphere_sphere", 2 * v).contact_time_s
+            return 2 * v, 2 * v * PRE_CONTACT * t_c
+        t_c = impact_numbers(p, "sphere_wall", v).contact_time_s
+        gap = v * PRE_CONTACT * t_c
+        return math.sqrt(v * v + 2.0 * p["gravity_m_s2"] * gap), gap
+
+    def time_scale(self, params):
+        speed, _ = self._speeds(params)
+        return impact_numbers(params, params["geometry"], speed).contact_time_s
+
+    def default_duration(self, params, dt_s):
+        return (PRE_CONTACT * 1.1 + 1.0 + POST_CONTACT) * self.time_scale(params)
+
+    def _scenario(self, p, dt_s, duration_s, output_every) -> Scenario:
+        v, r = p["velocity_m_s"], p["radius_m"]
+        speed, gap = self._speeds(p)
+        common = dict(radius_m=r, density_kg_m3=p["density_kg_m3"], material="sphere")
+        if p["geometry"] == "sphere_sphere":
+            spheres = (Sphere(1, (-(r + gap / 2), 0.0, 0.0), velocity_m_s=(v, 0.0, 0.0),
+                              **common),
+                       Sphere(2, (r + gap / 2, 0.0, 0.0), velocity_m_s=(-v, 0.0, 0.0),
+                              **common))
+            walls, materials = (), (sphere_material(p),)
+        else:
+            spheres = (Sphere(1, (0.0, 0.0, r + gap), velocity_m_s=(0.0, 0.0, -v), **common),)
+            walls = (Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),)
+            materials = (sphere_material(p), wall_material(p))
+        return Scenario(
+            name=self.name, spheres=spheres, materials=materials, contact=contact_law(p),
+            dt_s=dt_s, duration_s=duration_s, output_every=output_every, walls=walls,
+            gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]),
+            max_overlap_m=impact_numbers(p, p["geometry"], speed).max_overlap_m,
+            force_dt=p["force_dt"], labels=(("case", self.name),))
+
+    # --- observables ---------------------------------------------------------------------
+    def observe(self, trajectory: Trajectory, scenario: Scenario,
+                params: Mapping[str, Any]) -> dict[str, float]:
+        return impact_observables(trajectory, scenario)
+
+    def theory(self, params):
+        p = self.resolve(params)
+        speed, _ = self._speeds(p)
+        imp = impact_numbers(p, p["geometry"], speed)
+        reason = gravity_reason(p["gravity_m_s2"], imp.contact_time_s, speed) \
+            if p["geometry"] == "sphere_wall" else ""
+        values = {"contact_time_s": imp.contact_time_s, "max_overlap_m": imp.max_overlap_m,
+                  "max_normal_force_N": imp.max_normal_force_N,
+                  "rebound_ratio": expected_restitution(p)}
+        return {k: Reference(v, valid=not reason, reason=reason) for k, v in values.items()}
+
+
+def normal_series(trajectory: Trajectory, scenario: Scenario) -> obs.NormalSeries:
+    """The contact's overlap, overlap rate and normal force: sphere 1 with the first wall,
+    else the pair of the first two spheres."""
+    s1 = scenario.spheres[0]
+    if scenario.walls:
+        w = scenario.walls[0]
+        return obs.wall_series(trajectory.particles, s1.id, s1.radius_m, w.point_m, w.normal)
+    s2 = scenario.spheres[1]
+    return obs.pair_series(trajectory.particles, s1.id, s2.id, s1.radius_m, s2.radius_m)
+
+
+def impact_observables(trajectory: Trajectory, scenario: Scenario) -> dict[str, float]:
+    """contact_time_s, max_overlap_m, max_normal_force_N, rebound_ratio of the first contact."""
+    ser = normal_series(trajectory, scenario)
+    t0, t1 = obs.contact_interval(ser.t_s, ser.overlap_m)
+    nan = math.nan
+    if not (math.isfinite(t0) and math.isfinite(t1)):
+        return {"contact_time_s": nan, "max_overlap_m": nan, "max_normal_force_N": nan,
+                "rebound_ratio": nan}
+    rate_in = obs.value_outside(ser.t_s, ser.overlap_rate_m_s, t0, "before")
+    rate_out = obs.value_outside(ser.t_s, ser.overlap_rate_m_s, t1, "after")
+    return {"contact_time_s": t1 - t0,
+            "max_overlap_m": obs.peak(ser.t_s, ser.overlap_m, t0, t1)[1],
+            "max_normal_force_N": obs.peak(ser.t_s, ser.normal_force_N, t0, t1)[1],
+            "rebound_ratio": -rate_out / rate_in if rate_in else nan}

@@ -1,0 +1,145 @@
+"""The ``own`` engine: this project's numpy solver (own_solver/), run as a subprocess like the
+others (``python -m own_solver MODEL.json OUTDIR``), so timeouts, process groups and the run
+directory work the same way and ``comparisons`` never special-cases it.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import own_solver as dem
+from own_solver import io as own_io
+
+from .. import __version__
+from ..damping import damping_ratio
+from ..errors import ParseError
+from ..scenario import Scenario
+from ..trajectory import Trajectory
+from .base import Availability, Engine, InputBundle, Support, scenario_file
+
+MODEL_FILE = "model.json"
+
+
+def to_model(scenario: Scenario) -> dem.Model:
+    """Translate the engine-neutral scenario into own_solver's structure-of-arrays model."""
+    names = [m.name for m in scenario.materials]
+    index = {n: k for k, n in enumerate(names)}
+    spheres = scenario.spheres
+    model_spheres = dem.Spheres(
+        id=np.array([s.id for s in spheres], dtype=np.int64),
+        position_m=np.array([s.position_m for s in spheres], dtype=float),
+        velocity_m_s=np.array([s.velocity_m_s for s in spheres], dtype=float),
+        angular_velocity_rad_s=np.array([s.angular_velocity_rad_s for s in spheres],
+                                        dtype=float),
+        radius_m=np.array([s.radius_m for s in spheres], dtype=float),
+        density_kg_m3=np.array([s.density_kg_m3 for s in spheres], dtype=float),
+        material=np.array([index[s.material] for s in spheres], dtype=np.int64),
+        fixed=np.array([s.fixed for s in spheres], dtype=bool),
+    )
+    materials = tuple(dem.Material(youngs_modulus_Pa=m.youngs_modulus_Pa,
+                                   poisson_ratio=m.poisson_ratio) for m in scenario.materials)
+    walls = tuple(dem.Wall(point_m=w.point_m, normal=w.normal, material=index[w.material])
+                  for w in scenario.walls)
+    law = scenario.contact
+    contact = dem.ContactLaw(
+        normal_model=law.normal_model, normal_stiffness_N_m=law.normal_stiffness_N_m,
+        tangential_stiffness_N_m=None, restitution=law.restitution, friction=law.friction,
+        rolling_friction=law.rolling_friction,
+        tension_at_separation=law.tension_at_separation, damping_law=law.damping_law,
+        tangential_damping=law.tangential_damping)
+    row = {s.id: k for k, s in enumerate(spheres)}
+    bonds = None
+    if scenario.bonds:
+        bm = scenario.bond_material
+        i = np.array([row[b.i] for b in scenario.bonds], dtype=np.int64)
+        j = np.array([row[b.j] for b in scenario.bonds], dtype=np.int64)
+        radius = model_spheres.radius_m
+        n = len(scenario.bonds)
+        bonds = dem.Bonds(
+            i=i, j=j,
+            youngs_modulus_Pa=np.full(n, bm.youngs_modulus_Pa),
+            poisson_ratio=np.full(n, bm.poisson_ratio),
+            radius_m=bm.radius_ratio * np.minimum(radius[i], radius[j]),
+            tensile_strength_Pa=np.full(n, bm.tensile_strength_Pa),
+            shear_strength_Pa=np.full(n, bm.shear_strength_Pa))
+    capillary = None
+    if scenario.capillary is not None:
+        c = scenario.capillary
+        capillary = dem.Capillary(volume_m3=c.volume_m3,
+                                  surface_tension_N_m=c.surface_tension_N_m,
+                                  contact_angle_rad=c.contact_angle_rad)
+    loads = tuple(dem.Load(sphere=row[ld.sphere_id], direction=ld.direction,
+                           times_s=ld.times_s, forces_N=ld.forces_N) for ld in scenario.loads)
+    return dem.Model(spheres=model_spheres, materials=materials, walls=walls, contact=contact,
+                     bonds=bonds, capillary=capillary, loads=loads,
+                     gravity_m_s2=scenario.gravity_m_s2,
+                     global_damping=dem.GlobalDamping(local=scenario.local_damping,
+                                                      viscous_1_s=0.0))
+
+
+class OwnEngine(Engine):
+    name = "own"
+    install_hint = "own_solver ships with the workbench"
+
+    def _probe(self) -> Availability:
+        exe = self.profile.executable or sys.executable
+        return Availability(True, version=__version__, executable=exe)
+
+    def capabilities(self) -> list[str]:
+        return ["hertz", "hooke", "tension-or-clamp", "mindlin-tangential", "rolling-epsd",
+                "parallel-bonds", "capillary-willett", "local-damping", "any-wall-orientation",
+                "energy-ledger"]
+
+    def supports(self, scenario: Scenario) -> Support:
+        return Support(True)
+
+    def render(self, scenario: Scenario) -> InputBundle:
+        files = {MODEL_FILE: own_io.model_to_json(to_model(scenario))}
+        files.update(scenario_file(scenario))
+        return InputBundle(self.name, files, MODEL_FILE)
+
+    def command(self, bundle: InputBundle, workdir: Path) -> list[str]:
+        scenario = Scenario.from_json(bundle.files["scenario.json"])
+        argv = [self.profile.executable or sys.executable, "-m", "own_solver", MODEL_FILE, ".",
+                "--dt", repr(scenario.dt_s), "--duration", repr(scenario.n_steps * scenario.dt_s),
+                "--output-every", str(scenario.output_every)]
+        if scenario.force_dt:
+            argv.append("--force-dt")
+        return argv
+
+    def read(self, workdir: Path) -> Trajectory:
+        workdir = Path(workdir)
+        scenario = self.scenario_of(workdir)
+        if not (workdir / "particles.parquet").exists():
+            raise ParseError("own_solver wrote no particles.parquet", engine=self.name,
+                             run_dir=workdir)
+        traj = Trajectory.load(workdir)
+        return self.check_trajectory(traj, workdir, scenario)
+
+    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
+        law = scenario.contact
+        out: dict[str, float | str] = {
+            "normal_model": law.normal_model,
+            "restitution": law.restitution,
+            "damping_law": law.damping_law,
+            "damping_ratio_zeta": damping_ratio(law.restitution, law.damping_law),
+            "tension_at_separation": str(law.tension_at_separation).lower(),
+            "friction": law.friction,
+            "rolling_friction": law.rolling_friction,
+            "dt_s": scenario.dt_s,
+            "local_damping": scenario.local_damping,
+        }
+        for m in scenario.materials:
+            out[f"youngs_modulus_Pa[{m.name}]"] = (
+                "inf" if math.isinf(m.youngs_modulus_Pa) else m.youngs_modulus_Pa)
+            out[f"poisson_ratio[{m.name}]"] = m.poisson_ratio
+        if law.normal_model == "hooke":
+            out["k_n_N_m"] = float(law.normal_stiffness_N_m)
+        return out
+
+
+ENGINE_CLASS = OwnEngine
