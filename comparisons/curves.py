@@ -45,7 +45,7 @@ from .pairwise import ENGINE_PREFIX, check_row, group_runs
 
 #: Tolerances as data: curve kind -> tolerance on the max-norm error (relative).
 CURVE_TOLERANCES: dict[str, float] = {"default": 0.01, "force": 0.01, "overlap": 0.01,
-                                      "velocity": 0.01}
+                                      "velocity": 0.01, "displacement": 0.01}
 MAX_POINTS = 20000
 SCENARIO_FILE = "scenario.json"
 _AXES = "xyz"
@@ -233,6 +233,16 @@ def run_series(particles: pd.DataFrame, scenario: Mapping[str, Any]) -> list[Ser
     delta = overlap_series(particles, geom)
     if delta is not None:
         out.append(Series("curve:overlap_m(t)", "overlap", "m", t, delta))
+    if float(scenario.get("local_damping") or 0.0) > 0.0:
+        # Quasi-static (Cundall-damped) runs: the residual velocities are tiny and set by how
+        # each engine applies the damping within a step, so the displacement is the curve
+        # that carries the physics.
+        k = _axis(geom.velocity_dir)
+        x = s[["x_m", "y_m", "z_m"]].to_numpy(dtype=float)
+        u = (x - x[0]) @ geom.velocity_dir
+        name = f"curve:u{_AXES[k]}_m(t)" if k is not None else "curve:un_m(t)"
+        out.append(Series(name, "displacement", "m", t, u))
+        return out
     col, v = _component(s, "v", "m_s", geom.velocity_dir)
     out.append(Series(f"curve:{col}(t)", "velocity", "m/s", t, v))
     return out
@@ -295,17 +305,33 @@ def load_run_series(run: Mapping[str, Any], out_dir: Path | None) -> tuple[list[
     return run_series(particles, scenario), ""
 
 
+def first_break_time(run: Mapping[str, Any], out_dir: Path | None) -> float:
+    """The time of the first broken bond in the run's bonds table; inf when none broke."""
+    run_dir = resolve_run_dir(run, out_dir)
+    bonds = read_table(run_dir, "bonds") if run_dir is not None else None
+    if bonds is None or "intact" not in bonds or bonds["intact"].all():
+        return math.inf
+    return float(bonds.loc[~bonds["intact"].astype(bool), "t_s"].min())
+
+
 def curve_checks(summary: Mapping[str, Any], out_dir: Path | None, *,
                  tolerances: Mapping[str, float] = CURVE_TOLERANCES) -> list[dict[str, Any]]:
     """Check rows ``curve:<column>(t)`` for every (case, variant, engine, reference engine)."""
     rows: list[dict[str, Any]] = []
     cache: dict[int, tuple[list[Series], str]] = {}
 
+    breaks: dict[int, float] = {}
+
     def series_of(run):
         if id(run) not in cache:
             cache[id(run)] = (load_run_series(run, out_dir) if run.get("status") == "ok"
                               else ([], ""))
         return cache[id(run)]
+
+    def break_of(run):
+        if id(run) not in breaks:
+            breaks[id(run)] = first_break_time(run, out_dir)
+        return breaks[id(run)]
 
     for (case, variant), group in group_runs(summary.get("runs", [])).items():
         if len(group) < 2:
@@ -323,11 +349,15 @@ def curve_checks(summary: Mapping[str, Any], out_dir: Path | None, *,
                     continue
                 for name, kind in names:
                     rows.append(_curve_row(case, variant, run_a, run_b, name, kind,
-                                           series_of, tolerances))
+                                           series_of, tolerances,
+                                           min(break_of(run_a), break_of(run_b))))
     return rows
 
 
-def _curve_row(case, variant, run_a, run_b, name, kind, series_of, tolerances):
+def _curve_row(case, variant, run_a, run_b, name, kind, series_of, tolerances,
+               t_break=math.inf):
+    """One curve row. Curves are compared only before ``t_break``, the first bond break in
+    either run: after it the fragments' motion follows each engine's own break criterion."""
     a_name, b_name = run_a["engine"], run_b["engine"]
     base = dict(case=case, variant=variant, engine=a_name, observable=name,
                 reference_kind=f"{ENGINE_PREFIX}{b_name}", tolerance=_tolerance(kind, tolerances),
@@ -353,12 +383,19 @@ def _curve_row(case, variant, run_a, run_b, name, kind, series_of, tolerances):
         why = why_a or why_b or (f"{a_name if sa is None else b_name} has no {name} "
                                  f"(a different sphere or geometry)")
         return check_row(**base, verdict="not-comparable", reason=why)
-    err = curve_error(sa.t, sa.y, sb.t, sb.y)
+    ka, kb = sa.t < t_break, sb.t < t_break
+    err = None
+    if ka.sum() >= 2 and kb.sum() >= 2:
+        err = curve_error(sa.t[ka], sa.y[ka], sb.t[kb], sb.y[kb])
     if err is None:
         return check_row(**base, verdict="not-comparable",
-                         reason=f"time ranges of {a_name} and {b_name} do not overlap")
-    span = (f"over t = {err.t0:.6g}..{err.t1:.6g} s ({err.n_points} points); "
-            f"max-norm error {_pct(err.max_norm)}, L2 error {_pct(err.l2_norm)}")
+                         reason=f"time ranges of {a_name} and {b_name} do not overlap"
+                         + (f" before the first bond break at t = {t_break:.6g} s"
+                            if math.isfinite(t_break) else ""))
+    span = (f"over t = {err.t0:.6g}..{err.t1:.6g} s ({err.n_points} points"
+            + (f", up to the first bond break at t = {t_break:.6g} s"
+               if math.isfinite(t_break) else "")
+            + f"); max-norm error {_pct(err.max_norm)}, L2 error {_pct(err.l2_norm)}")
     tol = base["tolerance"]
     if err.max_norm is None:
         ok = err.max_abs_diff == 0.0

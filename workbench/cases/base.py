@@ -231,6 +231,8 @@ class Case:
     teaching_variants: tuple[Mapping[str, str], ...] = ()
     #: The default time step resolves ``time_scale(params)`` with this many steps.
     steps_per_contact: int = 200
+    #: The observables are read from a damped impact (see ``default_dt``).
+    damped_impact: bool = True
 
     def __init__(self) -> None:
         self.parameters: tuple[Parameter, ...] = (common_parameters(**self.common_defaults)
@@ -305,7 +307,18 @@ class Case:
         raise NotImplementedError
 
     def default_dt(self, params: dict[str, Any], estimate: timestep.TimeStepEstimate) -> float:
-        return min(self.time_scale(params) / self.steps_per_contact,
+        """``time_scale / (steps_per_contact (1 + 10 zeta^2))``, at most a fraction of dt_crit.
+
+        Velocity Verlet evaluates the dashpot with a velocity half a step old, a first-order
+        error that grows with the damping ratio: measured on a clamped Hertz drop, e = 0.2
+        (zeta* = 0.73) is 0.7 % low at t_c/200 and 0.1 % at t_c/1600, while e = 0.5
+        (zeta* = 0.26) is 0.04 % low at t_c/200. The factor keeps heavily damped contacts
+        resolved as well as lightly damped ones.
+        """
+        steps = self.steps_per_contact
+        if self.damped_impact:
+            steps *= 1.0 + 10.0 * damping_ratio(params) ** 2
+        return min(self.time_scale(params) / steps,
                    MAX_DEFAULT_DT_FRACTION * estimate.dt_crit_s)
 
     def default_duration(self, params: dict[str, Any], dt_s: float) -> float:

@@ -55,6 +55,7 @@ import hashlib
 import math
 import re
 import subprocess
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -331,8 +332,10 @@ class LiggghtsEngine(Engine):
 
     # --- detection ---------------------------------------------------------------------------
     def _detect_version(self, exe: str) -> str:
-        out = subprocess.run([exe, "-h"], stdin=subprocess.DEVNULL, capture_output=True,
-                             timeout=60, check=False)
+        # in a scratch directory: LIGGGHTS writes log.liggghts into its working directory
+        with tempfile.TemporaryDirectory(prefix="workbench-probe-") as scratch:
+            out = subprocess.run([exe, "-h", "-log", "none"], stdin=subprocess.DEVNULL,
+                                 capture_output=True, timeout=60, check=False, cwd=scratch)
         text = out.stdout.decode(errors="replace") + out.stderr.decode(errors="replace")
         m = VERSION_RE.search(text)
         if not m:
