@@ -24,6 +24,7 @@ def run_cli(*args: str, cwd: Path | None = None, env: dict[str, str] | None = No
                           stdin=subprocess.DEVNULL)
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def cli():
+    """Run the workbench CLI in a subprocess: ``cli("run", "elastic_impact", ...)``."""
     return run_cli

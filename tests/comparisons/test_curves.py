@@ -146,3 +146,17 @@ def test_a_loaded_chain_follows_the_loaded_tip_and_has_no_overlap_curve(results)
     geom = scenario_geometry(sc)
     assert geom.sphere["id"] == 3 and np.allclose(geom.force_dir, [0, 1, 0])
     assert geom.partner_kind is None
+
+
+def test_a_single_sample_offset_at_a_discontinuity_passes_but_a_two_percent_curve_fails():
+    """The verdict uses the L2 error: one sample of 400 that differs by 3 % where a force jumps
+    is not a disagreement of the curves; a curve 2 % off throughout is."""
+    t = np.linspace(0.0, 1.0, 400)
+    b = np.where(t > 0.1, np.sin(np.pi * (t - 0.1) / 0.9) + 0.5, 0.0)
+    a = b.copy()
+    k = int(np.argmax(t > 0.1))
+    a[k] *= 1.0 + 0.03 / b[k] * b.max()
+    spike = curve_error(t, a, t, b)
+    assert spike.max_norm == pytest.approx(0.03, rel=1e-6) and spike.l2_norm < 0.003
+    off = curve_error(t, 1.02 * b, t, b)
+    assert off.l2_norm == pytest.approx(0.02, rel=1e-9)

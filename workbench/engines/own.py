@@ -5,6 +5,7 @@ directory work the same way and ``comparisons`` never special-cases it.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -16,10 +17,10 @@ from own_solver import io as own_io
 
 from .. import __version__
 from ..damping import damping_ratio
-from ..errors import ParseError
+from ..errors import ParseError, UnstableRun
 from ..scenario import Scenario
 from ..trajectory import Trajectory
-from .base import Availability, Engine, InputBundle, Support, scenario_file
+from .base import Availability, Engine, InputBundle, RunRecord, Support, scenario_file
 
 MODEL_FILE = "model.json"
 
@@ -109,7 +110,20 @@ class OwnEngine(Engine):
                 "--output-every", str(scenario.output_every)]
         if scenario.force_dt:
             argv.append("--force-dt")
+        if scenario.max_overlap_m:
+            argv += ["--max-overlap", repr(scenario.max_overlap_m)]
         return argv
+
+    def check_output(self, record: RunRecord) -> None:
+        """own_solver exits 3 after detecting a blow-up (status.json says why)."""
+        status_file = record.workdir / "status.json"
+        if record.returncode == 3 and status_file.exists():
+            status = json.loads(status_file.read_text())
+            if status.get("status") == "unstable":
+                raise UnstableRun(f"own_solver detected a blow-up: {status.get('reason', '')}",
+                                  engine=self.name, run_dir=record.workdir, argv=record.argv,
+                                  returncode=record.returncode, stderr_tail=record.tail())
+        super().check_output(record)
 
     def read(self, workdir: Path) -> Trajectory:
         workdir = Path(workdir)

@@ -1,0 +1,202 @@
+"""Serialisation: the model as strict JSON (exact round trip), the result tables as Parquet.
+
+JSON: RFC 8259 strict (no NaN/Infinity tokens); an infinite value (a rigid wall's Young's
+modulus, an unbreakable bond) is the string ``"inf"``. Floats are written in Python's shortest
+round-trip form, so ``model_from_json(model_to_json(m)) == m`` exactly.
+
+Tables: ``particles.parquet``, ``contacts.parquet``, ``bonds.parquet``, ``energy.parquet``, each
+with ``own_solver.schema_version`` in its file metadata.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .errors import ModelError
+from .model import Bonds, Capillary, ContactLaw, GlobalDamping, Load, Material, Model, Spheres, Wall
+
+FORMAT = "own_solver.model"
+SCHEMA_VERSION = 1
+TABLES = ("particles", "contacts", "bonds", "energy")
+
+
+def _plain(value):
+    """numpy / tuples -> JSON values; inf -> "inf"."""
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        if math.isnan(value):
+            raise ValueError("NaN cannot be serialised")
+        return value
+    return value
+
+
+def _part_to_dict(part) -> dict:
+    return {f.name: _plain(getattr(part, f.name)) for f in fields(part)}
+
+
+def model_to_dict(model: Model) -> dict:
+    """The model as plain JSON-ready values."""
+    return {
+        "format": FORMAT,
+        "schema_version": SCHEMA_VERSION,
+        "spheres": _part_to_dict(model.spheres),
+        "materials": [_part_to_dict(m) for m in model.materials],
+        "walls": [_part_to_dict(w) for w in model.walls],
+        "contact": _part_to_dict(model.contact),
+        "bonds": None if model.bonds is None else _part_to_dict(model.bonds),
+        "capillary": None if model.capillary is None else _part_to_dict(model.capillary),
+        "loads": [_part_to_dict(load) for load in model.loads],
+        "gravity_m_s2": _plain(model.gravity_m_s2),
+        "global_damping": _part_to_dict(model.global_damping),
+        "density_scaling": _plain(model.density_scaling),
+    }
+
+
+def model_to_json(model: Model, indent: int | None = 1) -> str:
+    """Strict JSON text of the model."""
+    return json.dumps(model_to_dict(model), indent=indent, allow_nan=False)
+
+
+def _numbers(value):
+    """JSON values -> Python values with "inf" restored."""
+    if isinstance(value, list):
+        return [_numbers(v) for v in value]
+    if value == "inf":
+        return math.inf
+    if value == "-inf":
+        return -math.inf
+    return value
+
+
+def _build(kind, name: str, data, arrays: dict | None = None):
+    if not isinstance(data, dict):
+        raise ModelError(name, data, f"must be a JSON object describing a {kind.__name__}")
+    known = {f.name for f in fields(kind)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ModelError(
+            f"{name}.{unknown[0]}", data[unknown[0]], f"unknown field; known: {sorted(known)}"
+        )
+    values = {}
+    for key, value in data.items():
+        value = _numbers(value)
+        if arrays and key in arrays and value is not None:
+            value = np.array(value, dtype=arrays[key])
+        values[key] = value
+    try:
+        return kind(**values)
+    except TypeError as error:
+        raise ModelError(name, sorted(data), f"cannot build {kind.__name__}: {error}") from error
+
+
+def model_from_dict(data: dict) -> Model:
+    """Inverse of :func:`model_to_dict` (validates everything, errors name the field)."""
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise ModelError(
+            "format", data.get("format") if isinstance(data, dict) else data, f"must be {FORMAT!r}"
+        )
+    if data.get("schema_version") != SCHEMA_VERSION:
+        raise ModelError("schema_version", data.get("schema_version"), f"must be {SCHEMA_VERSION}")
+    known = {"format", "schema_version"} | {f.name for f in fields(Model)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ModelError(unknown[0], data[unknown[0]], f"unknown field; known: {sorted(known)}")
+    float_arrays = {
+        "position_m": np.float64,
+        "velocity_m_s": np.float64,
+        "angular_velocity_rad_s": np.float64,
+        "radius_m": np.float64,
+        "density_kg_m3": np.float64,
+        "material": np.int64,
+        "fixed": np.bool_,
+        "id": np.int64,
+    }
+    bond_arrays = {
+        "i": np.int64,
+        "j": np.int64,
+        "youngs_modulus_Pa": np.float64,
+        "poisson_ratio": np.float64,
+        "radius_m": np.float64,
+        "tensile_strength_Pa": np.float64,
+        "shear_strength_Pa": np.float64,
+    }
+    return Model(
+        spheres=_build(Spheres, "spheres", data.get("spheres"), float_arrays),
+        materials=tuple(
+            _build(Material, f"materials[{k}]", m) for k, m in enumerate(data.get("materials", []))
+        ),
+        walls=tuple(_build(Wall, f"walls[{k}]", w) for k, w in enumerate(data.get("walls", []))),
+        contact=_build(ContactLaw, "contact", data.get("contact", {})),
+        bonds=None
+        if data.get("bonds") is None
+        else _build(Bonds, "bonds", data["bonds"], bond_arrays),
+        capillary=None
+        if data.get("capillary") is None
+        else _build(Capillary, "capillary", data["capillary"]),
+        loads=tuple(
+            _build(Load, f"loads[{k}]", load) for k, load in enumerate(data.get("loads", []))
+        ),
+        gravity_m_s2=_numbers(data.get("gravity_m_s2", [0.0, 0.0, -9.81])),
+        global_damping=_build(GlobalDamping, "global_damping", data.get("global_damping", {})),
+        density_scaling=_numbers(data.get("density_scaling", 1.0)),
+    )
+
+
+def _reject_constant(name: str):
+    raise ModelError("json", name, 'non-standard constant; write infinity as the string "inf"')
+
+
+def model_from_json(text: str) -> Model:
+    """Parse JSON text written by :func:`model_to_json` (or by hand, same schema)."""
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as error:
+        raise ModelError(
+            "json", f"line {error.lineno} column {error.colno}", f"invalid JSON: {error.msg}"
+        ) from error
+    return model_from_dict(data)
+
+
+def write_tables(result, directory) -> dict:
+    """Write the four tables as Parquet into ``directory`` (created); returns {name: path}."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for name in TABLES:
+        frame: pd.DataFrame = getattr(result, name)
+        table = pa.Table.from_pandas(frame, preserve_index=False)
+        metadata = dict(table.schema.metadata or {})
+        metadata.update(
+            {
+                b"own_solver.schema_version": str(SCHEMA_VERSION).encode(),
+                b"own_solver.table": name.encode(),
+            }
+        )
+        path = directory / f"{name}.parquet"
+        pq.write_table(table.replace_schema_metadata(metadata), path)
+        paths[name] = path
+    return paths
+
+
+def read_tables(directory) -> dict:
+    """The four tables written by :func:`write_tables`, as DataFrames."""
+    directory = Path(directory)
+    return {name: pd.read_parquet(directory / f"{name}.parquet") for name in TABLES}

@@ -1,0 +1,51 @@
+"""Effective contact properties: the standard Hertz–Mindlin mixing rules (physics.md §0).
+
+Each body carries two *compliances*; a contact adds them. A rigid body (E = inf) has zero
+compliance, so a sphere on a rigid wall gets E* = E/(1−ν²) and G* = G/(2−ν), and a wall of the
+same (finite) material gets E* = E/(2(1−ν²)). Walls have R = inf and m = inf, so R* = R_sphere and
+m* = m_sphere.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def shear_modulus(youngs_modulus, poisson_ratio):
+    """G = E / (2 (1 + ν))."""
+    return np.asarray(youngs_modulus, dtype=np.float64) / (2.0 * (1.0 + np.asarray(poisson_ratio)))
+
+
+def normal_compliance(youngs_modulus, poisson_ratio):
+    """(1 − ν²)/E, the body's share of 1/E* (0 for a rigid body)."""
+    youngs_modulus = np.asarray(youngs_modulus, dtype=np.float64)
+    poisson_ratio = np.asarray(poisson_ratio, dtype=np.float64)
+    return (1.0 - poisson_ratio**2) / youngs_modulus
+
+
+def shear_compliance(youngs_modulus, poisson_ratio):
+    """(2 − ν)/G = 2 (2 − ν)(1 + ν)/E, the body's share of 1/G* (0 for a rigid body)."""
+    youngs_modulus = np.asarray(youngs_modulus, dtype=np.float64)
+    poisson_ratio = np.asarray(poisson_ratio, dtype=np.float64)
+    return 2.0 * (2.0 - poisson_ratio) * (1.0 + poisson_ratio) / youngs_modulus
+
+
+def effective_modulus(compliance_a, compliance_b):
+    """E* = [(1−ν_a²)/E_a + (1−ν_b²)/E_b]⁻¹ (and G* likewise from the shear compliances)."""
+    return 1.0 / (compliance_a + compliance_b)
+
+
+def effective_radius(inverse_radius_a, inverse_radius_b):
+    """R* = R_a R_b/(R_a + R_b) = 1/(1/R_a + 1/R_b); a wall has 1/R = 0, so R* = R_sphere."""
+    return 1.0 / (inverse_radius_a + inverse_radius_b)
+
+
+def effective_mass(inverse_mass_a, inverse_mass_b, true_inverse_mass_a, true_inverse_mass_b):
+    """m* = 1/(1/m_a + 1/m_b), where walls and fixed spheres count as infinitely heavy (1/m = 0).
+
+    A fixed sphere touching a wall or another fixed sphere has no moving partner; there the
+    harmonic mean of the true masses is used so that the (unused) damping stays finite.
+    """
+    moving = inverse_mass_a + inverse_mass_b
+    true = true_inverse_mass_a + true_inverse_mass_b
+    return 1.0 / np.where(moving > 0.0, moving, true)

@@ -1,0 +1,429 @@
+"""The run loop: velocity Verlet over the force evaluation, the ledger, the tables.
+
+``run`` refuses a time step above the critical one (:class:`TimeStepError`) unless
+``force_dt=True``. A blow-up — a non-finite number, or mechanical energy (kinetic + rotational +
+stored) above ten times everything the system was ever given (initial energy, the work of the
+loads, the potential energy released) — stops the run with :class:`InstabilityError`, which
+carries the tables up to the last output step before it (``error.result``, status
+``"unstable"``). The command line turns that into exit status 3 and still writes the tables.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .bonds import initial_bond_state
+from .energy import (
+    DISSIPATED_TERMS,
+    ELASTIC_TERMS,
+    kinetic_energy,
+    potential_energy,
+    rotational_energy,
+    trapezoid,
+)
+from .errors import InstabilityError, ModelError, TimeStepError
+from .integrator import (
+    acceleration,
+    drift,
+    half_kick,
+    local_damping,
+    predicted_velocity,
+    viscous_damping,
+)
+from .interactions import Evaluation, empty_history, evaluate
+from .loads import load_forces
+from .neighbours import build_neighbour_list, needs_rebuild
+from .system import System, build_system
+from .timestep import TimeStepEstimate, critical_time_step
+
+PARTICLE_COLUMNS = (
+    "t_s",
+    "id",
+    "x_m",
+    "y_m",
+    "z_m",
+    "vx_m_s",
+    "vy_m_s",
+    "vz_m_s",
+    "wx_rad_s",
+    "wy_rad_s",
+    "wz_rad_s",
+    "fx_N",
+    "fy_N",
+    "fz_N",
+)
+CONTACT_COLUMNS = ("t_s", "i", "j", "overlap_m", "fn_N", "ft_N", "capillary_N")
+BOND_COLUMNS = (
+    "t_s",
+    "i",
+    "j",
+    "intact",
+    "fn_N",
+    "fs_N",
+    "twist_N_m",
+    "bend_N_m",
+    "sigma_Pa",
+    "tau_Pa",
+)
+ENERGY_COLUMNS = (
+    (
+        "t_s",
+        "kinetic_J",
+        "rotational_J",
+        "potential_J",
+        "elastic_J",
+        "dissipated_J",
+        "external_work_J",
+        "balance_error_J",
+    )
+    + tuple(f"elastic_{name}_J" for name in ELASTIC_TERMS)
+    + tuple(f"dissipated_{name}_J" for name in DISSIPATED_TERMS)
+)
+GROWTH_FACTOR = 10.0
+
+
+@dataclass
+class Result:
+    """The four tables (pandas DataFrames, SI) and how the run went.
+
+    ``wall_s`` is the time spent stepping (set-up and table building excluded).
+    """
+
+    particles: pd.DataFrame
+    contacts: pd.DataFrame
+    bonds: pd.DataFrame
+    energy: pd.DataFrame
+    dt_s: float
+    n_steps: int
+    time_step: TimeStepEstimate
+    status: str = "ok"
+    reason: str = ""
+    wall_s: float = 0.0
+
+
+class _Recorder:
+    """Collects output steps as arrays and turns them into tables at the end."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.particles, self.contacts, self.bonds, self.energy = [], [], [], []
+
+    def record(self, t, position, velocity, spin, evaluation: Evaluation, ledger_row):
+        s = self.system
+        n = s.n_spheres
+        self.particles.append(
+            np.column_stack([np.full(n, t), s.ids, position, velocity, spin, evaluation.force])
+        )
+        partner = evaluation.contact_partner
+        partner_id = np.where(partner < n, s.ids[np.minimum(partner, n - 1)], -(partner - n + 1))
+        self.contacts.append(
+            (
+                np.full(partner.size, t),
+                s.ids[evaluation.contact_i],
+                partner_id,
+                np.column_stack(
+                    [
+                        evaluation.overlap,
+                        evaluation.normal_force,
+                        evaluation.tangential_force,
+                        evaluation.capillary_force,
+                    ]
+                ),
+            )
+        )
+        if s.bonds is not None:
+            b = evaluation.bond_forces
+            self.bonds.append(
+                (
+                    np.full(b.normal_force_N.size, t),
+                    s.ids[s.bonds.i],
+                    s.ids[s.bonds.j],
+                    evaluation.bond_state.intact.copy(),
+                    np.column_stack(
+                        [
+                            b.normal_force_N,
+                            b.shear_force_N,
+                            b.twisting_moment_N_m,
+                            b.bending_moment_N_m,
+                            b.sigma_Pa,
+                            b.tau_Pa,
+                        ]
+                    ),
+                )
+            )
+        self.energy.append(ledger_row)
+
+    def tables(self):
+        particles = (
+            np.concatenate(self.particles)
+            if self.particles
+            else np.zeros((0, len(PARTICLE_COLUMNS)))
+        )
+        particles = pd.DataFrame(particles, columns=list(PARTICLE_COLUMNS))
+        particles["id"] = particles["id"].astype(np.int64)
+        contacts = pd.DataFrame(
+            {
+                "t_s": np.concatenate([c[0] for c in self.contacts])
+                if self.contacts
+                else np.zeros(0),
+                "i": np.concatenate([c[1] for c in self.contacts]).astype(np.int64)
+                if self.contacts
+                else np.zeros(0, np.int64),
+                "j": np.concatenate([c[2] for c in self.contacts]).astype(np.int64)
+                if self.contacts
+                else np.zeros(0, np.int64),
+            }
+        )
+        values = (
+            np.concatenate([c[3] for c in self.contacts]) if self.contacts else np.zeros((0, 4))
+        )
+        for k, name in enumerate(CONTACT_COLUMNS[3:]):
+            contacts[name] = values[:, k]
+        if self.bonds:
+            bonds = pd.DataFrame(
+                {
+                    "t_s": np.concatenate([b[0] for b in self.bonds]),
+                    "i": np.concatenate([b[1] for b in self.bonds]).astype(np.int64),
+                    "j": np.concatenate([b[2] for b in self.bonds]).astype(np.int64),
+                    "intact": np.concatenate([b[3] for b in self.bonds]).astype(bool),
+                }
+            )
+            values = np.concatenate([b[4] for b in self.bonds])
+        else:
+            bonds = pd.DataFrame(
+                {
+                    "t_s": np.zeros(0),
+                    "i": np.zeros(0, np.int64),
+                    "j": np.zeros(0, np.int64),
+                    "intact": np.zeros(0, bool),
+                }
+            )
+            values = np.zeros((0, 6))
+        for k, name in enumerate(BOND_COLUMNS[4:]):
+            bonds[name] = values[:, k]
+        energy = (
+            pd.DataFrame(self.energy, columns=list(ENERGY_COLUMNS))
+            if self.energy
+            else pd.DataFrame(columns=list(ENERGY_COLUMNS), dtype=np.float64)
+        )
+        return particles, contacts, bonds, energy
+
+
+def _check_run_arguments(dt_s, duration_s, output_every, skin_m):
+    if not (isinstance(dt_s, (int, float, np.floating)) and math.isfinite(dt_s) and dt_s > 0):
+        raise ModelError("dt_s", dt_s, "must be finite and > 0")
+    if not (
+        isinstance(duration_s, (int, float, np.floating))
+        and math.isfinite(duration_s)
+        and duration_s >= 0
+    ):
+        raise ModelError("duration_s", duration_s, "must be finite and >= 0")
+    if (
+        isinstance(output_every, bool)
+        or not isinstance(output_every, (int, np.integer))
+        or output_every < 1
+    ):
+        raise ModelError("output_every", output_every, "must be an integer >= 1")
+    if skin_m is not None and not (math.isfinite(skin_m) and skin_m > 0):
+        raise ModelError("skin_m", skin_m, "must be None or finite and > 0")
+
+
+def run(
+    model,
+    dt_s: float,
+    duration_s: float,
+    output_every: int = 1,
+    force_dt: bool = False,
+    max_overlap_m: float | None = None,
+    skin_m: float | None = None,
+    progress=None,
+) -> Result:
+    """Integrate ``model`` for ``duration_s`` with step ``dt_s``; output at t = 0, every
+    ``output_every`` steps and at the end. ``max_overlap_m`` is passed to
+    :func:`critical_time_step`; ``skin_m`` is the Verlet skin (default 0.2 × the mean radius);
+    ``progress(step, n_steps, t_s)`` is called about a hundred times if given."""
+    _check_run_arguments(dt_s, duration_s, output_every, skin_m)
+    dt = float(dt_s)
+    estimate = critical_time_step(model, max_overlap_m)
+    if dt > estimate.dt_crit_s and not force_dt:
+        raise TimeStepError(dt, estimate.dt_crit_s)
+    system = build_system(model)
+    n_steps = int(math.ceil(float(duration_s) / dt - 1e-9)) if duration_s > 0 else 0
+    skin = 0.2 * float(np.mean(system.radius)) if skin_m is None else float(skin_m)
+    reach = system.rupture_distance
+
+    spheres = model.spheres
+    position = spheres.position_m.copy()
+    velocity = spheres.velocity_m_s.copy()
+    spin = spheres.angular_velocity_rad_s.copy()
+    bond_state = initial_bond_state(system.bonds, position) if system.bonds is not None else None
+    neighbours = build_neighbour_list(
+        position, system.radius, system.wall_point, system.wall_normal, reach, skin
+    )
+    gravity_force = system.mass[:, None] * system.gravity[None, :]
+
+    def total(evaluation, t, v_estimate, w_estimate):
+        """Unbalanced force (contacts, bonds, bridges, gravity, loads) with global damping."""
+        applied = (
+            load_forces(system.loads, t, system.n_spheres) if system.loads.sphere.size else 0.0
+        )
+        force = evaluation.force + gravity_force + applied
+        torque = evaluation.torque
+        damp_f = np.zeros_like(force)
+        damp_t = np.zeros_like(torque)
+        if system.local_damping > 0.0:
+            damp_f += local_damping(force, v_estimate, system.local_damping)
+            damp_t += local_damping(torque, w_estimate, system.local_damping)
+        if system.viscous_damping > 0.0:
+            damp_f += viscous_damping(v_estimate, system.inertial_mass, system.viscous_damping)
+            damp_t += viscous_damping(w_estimate, system.inertial_inertia, system.viscous_damping)
+        return force + damp_f, torque + damp_t, damp_f, damp_t, applied
+
+    evaluation = evaluate(
+        system,
+        position,
+        velocity,
+        spin,
+        velocity,
+        spin,
+        neighbours,
+        empty_history(),
+        bond_state,
+        0.0,
+    )
+    force, torque, damp_f, damp_t, applied = total(evaluation, 0.0, velocity, spin)
+    acc = acceleration(force, system.inertial_mass, system.fixed)
+    ang = acceleration(torque, system.inertial_inertia, system.fixed)
+
+    def powers(evaluation, damp_f, damp_t, applied, velocity, spin):
+        external = float((applied * velocity).sum()) if np.ndim(applied) else 0.0
+        damping = -float((damp_f * velocity).sum() + (damp_t * spin).sum())
+        return {**evaluation.power, "global_damping": damping, "external": external}
+
+    dissipated = dict.fromkeys(DISSIPATED_TERMS, 0.0)
+    external_work = 0.0
+    supplied_work = 0.0  # ∫ |P_ext| dt and energy uncovered by breaking bonds, for the blow-up test
+    power = powers(evaluation, damp_f, damp_t, applied, velocity, spin)
+
+    def ledger(t, evaluation):
+        kinetic = kinetic_energy(system.inertial_mass, velocity)
+        rotational = rotational_energy(system.inertial_inertia, spin)
+        potential = potential_energy(system.mass, system.gravity, position)
+        elastic = sum(evaluation.elastic.values())
+        lost = sum(dissipated.values())
+        return (
+            t,
+            kinetic,
+            rotational,
+            potential,
+            elastic,
+            lost,
+            external_work,
+            kinetic + rotational + potential + elastic + lost - external_work,
+            *(evaluation.elastic[name] for name in ELASTIC_TERMS),
+            *(dissipated[name] for name in DISSIPATED_TERMS),
+        )
+
+    recorder = _Recorder(system)
+    first = ledger(0.0, evaluation)
+    initial_total = first[7]
+    potential0 = first[3]
+    given0 = first[1] + first[2] + max(first[4], 0.0)
+
+    def with_balance(row):
+        row = list(row)
+        row[7] = row[7] - initial_total
+        return tuple(row)
+
+    recorder.record(0.0, position, velocity, spin, evaluation, with_balance(first))
+    t_sound = 0.0
+    report_every = max(1, n_steps // 100)
+
+    def stop(reason, t):
+        particles, contacts, bonds, energy = recorder.tables()
+        result = Result(
+            particles,
+            contacts,
+            bonds,
+            energy,
+            dt,
+            n_steps,
+            estimate,
+            "unstable",
+            reason,
+            time.perf_counter() - started,
+        )
+        raise InstabilityError(reason, t, result)
+
+    started = time.perf_counter()
+    for step in range(1, n_steps + 1):
+        t = step * dt
+        v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
+        position = drift(position, v_half, dt)
+        v_pred, w_pred = predicted_velocity(v_half, acc, dt), predicted_velocity(w_half, ang, dt)
+        if needs_rebuild(position, neighbours):
+            neighbours = build_neighbour_list(
+                position, system.radius, system.wall_point, system.wall_normal, reach, skin
+            )
+        evaluation = evaluate(
+            system,
+            position,
+            v_half,
+            w_half,
+            v_pred,
+            w_pred,
+            neighbours,
+            evaluation.history,
+            evaluation.bond_state,
+            dt,
+        )
+        force, torque, damp_f, damp_t, applied = total(evaluation, t, v_pred, w_pred)
+        acc = acceleration(force, system.inertial_mass, system.fixed)
+        ang = acceleration(torque, system.inertial_inertia, system.fixed)
+        velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)
+
+        if not math.isfinite(float(position.sum() + velocity.sum() + spin.sum())):
+            stop("non-finite position or velocity", t_sound)
+
+        new_power = powers(evaluation, damp_f, damp_t, applied, velocity, spin)
+        for name in ("contact_damping", "friction", "global_damping"):
+            dissipated[name] += trapezoid(power[name], new_power[name], dt)
+        external_work += trapezoid(power["external"], new_power["external"], dt)
+        supplied_work += trapezoid(abs(power["external"]), abs(new_power["external"]), dt)
+        power = new_power
+        for name in ("friction", "rolling", "bond_breakage", "capillary"):
+            dissipated[name] += evaluation.loss[name]
+        supplied_work += evaluation.revealed
+
+        output = step % output_every == 0 or step == n_steps
+        if output or step % 100 == 0:
+            row = ledger(t, evaluation)
+            mechanical = (
+                row[1] + row[2] + sum(max(value, 0.0) for value in evaluation.elastic.values())
+            )
+            given = (
+                given0
+                + supplied_work
+                + max(potential0 - row[3], 0.0)
+                + max(-evaluation.elastic["capillary"], 0.0)
+            )
+            if mechanical > GROWTH_FACTOR * given and mechanical > 0.0:
+                stop(
+                    f"mechanical energy {mechanical:.3g} J exceeds {GROWTH_FACTOR:g} x "
+                    "the energy supplied "
+                    f"({given:.3g} J)",
+                    t_sound,
+                )
+            t_sound = t
+            if output:
+                recorder.record(t, position, velocity, spin, evaluation, with_balance(row))
+        if progress is not None and (step % report_every == 0 or step == n_steps):
+            progress(step, n_steps, t)
+    wall = time.perf_counter() - started
+    particles, contacts, bonds, energy = recorder.tables()
+    return Result(particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall)

@@ -1,0 +1,117 @@
+"""The constant arrays one run needs, derived once from a :class:`own_solver.Model`.
+
+Walls are treated as bodies N..N+W−1 with infinite radius and mass, and zero compliance when
+rigid, so one set of mixing formulas serves sphere–sphere and sphere–wall contacts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bonds import BondConstants, bond_constants
+from .capillary import rupture_distance
+from .damping import damping_ratio
+from .loads import LoadTable, load_table
+from .materials import normal_compliance, shear_compliance
+from .neighbours import pair_key
+
+
+@dataclass(frozen=True)
+class System:
+    n_spheres: int
+    n_walls: int
+    ids: np.ndarray
+    radius: np.ndarray  # (N,)
+    mass: np.ndarray  # (N,) true mass (gravity, potential energy)
+    inertial_mass: np.ndarray  # (N,) density-scaled mass (inertia, kinetic energy, damping)
+    inertial_inertia: np.ndarray  # (N,) 2/5 m R² with the scaled mass
+    fixed: np.ndarray  # (N,) bool
+    body_radius: np.ndarray  # (N+W,) walls inf
+    body_inverse_radius: np.ndarray  # (N+W,) walls 0
+    body_inverse_mass: np.ndarray  # (N+W,) walls and fixed spheres 0
+    body_true_inverse_mass: np.ndarray  # (N+W,) walls 0
+    body_normal_compliance: np.ndarray  # (N+W,) (1−ν²)/E, rigid 0
+    body_shear_compliance: np.ndarray  # (N+W,) (2−ν)/G, rigid 0
+    wall_point: np.ndarray  # (W, 3)
+    wall_normal: np.ndarray  # (W, 3) unit, towards the spheres
+    gravity: np.ndarray  # (3,)
+    normal_model: str
+    normal_stiffness: float  # Hooke k_n (nan for Hertz)
+    tangential_stiffness: float  # given k_t (nan: Mindlin for Hertz, k_n for Hooke)
+    zeta: float  # damping ratio from e and the damping law
+    friction: float
+    rolling_friction: float
+    tension_at_separation: bool
+    tangential_damping: bool
+    capillary: object  # Capillary or None
+    rupture_distance: float  # 0 without capillary
+    bonds: BondConstants | None
+    bond_keys: np.ndarray  # (B,) pair keys of the bonds
+    loads: LoadTable
+    local_damping: float
+    viscous_damping: float
+
+
+def build_system(model) -> System:
+    spheres = model.spheres
+    n, n_walls = spheres.count, len(model.walls)
+    radius = spheres.radius_m
+    mass = spheres.density_kg_m3 * (4.0 / 3.0) * math.pi * radius**3
+    inertial_mass = model.density_scaling * mass
+    youngs = np.array([m.youngs_modulus_Pa for m in model.materials])
+    poisson = np.array([m.poisson_ratio for m in model.materials])
+    wall_material = np.array([w.material for w in model.walls], dtype=np.int64)
+    body_material = np.concatenate([spheres.material, wall_material])
+    moving_inverse = np.where(spheres.fixed, 0.0, 1.0 / inertial_mass)
+    wall_normal = np.array([w.normal for w in model.walls], dtype=np.float64).reshape(-1, 3)
+    wall_normal /= np.linalg.norm(wall_normal, axis=1, keepdims=True) if n_walls else 1.0
+    contact = model.contact
+    bonds = None
+    bond_keys = np.zeros(0, dtype=np.int64)
+    if model.bonds is not None and model.bonds.count:
+        bonds = bond_constants(model.bonds, spheres.position_m)
+        bond_keys = pair_key(np.minimum(bonds.i, bonds.j), np.maximum(bonds.i, bonds.j), n)
+    capillary = model.capillary
+    return System(
+        n_spheres=n,
+        n_walls=n_walls,
+        ids=spheres.id,
+        radius=radius,
+        mass=mass,
+        inertial_mass=inertial_mass,
+        inertial_inertia=0.4 * inertial_mass * radius**2,
+        fixed=spheres.fixed,
+        body_radius=np.concatenate([radius, np.full(n_walls, np.inf)]),
+        body_inverse_radius=np.concatenate([1.0 / radius, np.zeros(n_walls)]),
+        body_inverse_mass=np.concatenate([moving_inverse, np.zeros(n_walls)]),
+        body_true_inverse_mass=np.concatenate([1.0 / inertial_mass, np.zeros(n_walls)]),
+        body_normal_compliance=normal_compliance(youngs, poisson)[body_material],
+        body_shear_compliance=shear_compliance(youngs, poisson)[body_material],
+        wall_point=np.array([w.point_m for w in model.walls], dtype=np.float64).reshape(-1, 3),
+        wall_normal=wall_normal,
+        gravity=np.array(model.gravity_m_s2, dtype=np.float64),
+        normal_model=contact.normal_model,
+        normal_stiffness=np.nan
+        if contact.normal_stiffness_N_m is None
+        else contact.normal_stiffness_N_m,
+        tangential_stiffness=np.nan
+        if contact.tangential_stiffness_N_m is None
+        else contact.tangential_stiffness_N_m,
+        zeta=damping_ratio(contact.restitution, contact.damping_law),
+        friction=contact.friction,
+        rolling_friction=contact.rolling_friction,
+        tension_at_separation=contact.tension_at_separation,
+        tangential_damping=contact.tangential_damping,
+        capillary=capillary,
+        rupture_distance=0.0
+        if capillary is None
+        else float(rupture_distance(capillary.volume_m3, capillary.contact_angle_rad)),
+        bonds=bonds,
+        bond_keys=bond_keys,
+        loads=load_table(model.loads),
+        local_damping=model.global_damping.local,
+        viscous_damping=model.global_damping.viscous_1_s,
+    )
