@@ -20,6 +20,10 @@ Verdicts other than ``pass``/``fail`` (each with its reason):
 * The theory check of A or of B for this observable is ``not-comparable`` (e.g. YADE bonds do
   not break by bending moment, LAMMPS BPM uses an additive criterion, the theory does not fix
   which bond breaks): ``not-comparable`` with that reason carried over, never a silent pass/fail.
+  Except a check whose ``reference_kind`` is ``theory:none`` (:data:`NO_THEORY_KIND`): the case
+  has no closed form for that observable at all (a poured bed's height), which says nothing about
+  whether two engines can be compared — its tolerance is the cross-engine tolerance and the
+  engines are compared.
 * A gave no finite value but B did: ``fail`` (the disagreement is booked once, on the engine that
   is missing the value); B gave no finite value: ``not-comparable``.
 
@@ -36,6 +40,10 @@ from .checks import CHECK_FIELDS, Check, Reference, Tolerance, compare
 
 #: Used only when neither the variant nor the case has a theory tolerance for the observable.
 DEFAULT_TOLERANCE = {"tolerance": 0.01, "tolerance_kind": "rel"}
+#: The reference kind of an observable without any closed-form reference (compared between
+#: engines only): it carries the tolerance but never makes the engine comparison not-comparable.
+NO_THEORY_KIND = "theory:none"
+THEORY_KINDS = ("theory", NO_THEORY_KIND)
 
 ENGINE_PREFIX = "engine:"
 
@@ -83,14 +91,14 @@ def compare_values(value: float, reference: float, tolerance: float,
 # --- indexing the summary -----------------------------------------------------------------
 def _theory_index(checks: Iterable[Mapping[str, Any]]) -> dict[tuple, Mapping[str, Any]]:
     return {(c["case"], c["variant"], c["engine"], c["observable"]): c for c in checks
-            if c.get("reference_kind") == "theory"}
+            if c.get("reference_kind") in THEORY_KINDS}
 
 
 def _case_tolerances(checks: Iterable[Mapping[str, Any]]) -> dict[tuple, dict[str, Any]]:
     """(case, observable) -> the first theory tolerance found for it in any variant/engine."""
     out: dict[tuple, dict[str, Any]] = {}
     for c in checks:
-        if c.get("reference_kind") != "theory" or finite_number(c.get("tolerance")) is None:
+        if c.get("reference_kind") not in THEORY_KINDS or finite_number(c.get("tolerance")) is None:
             continue
         out.setdefault((c["case"], c["observable"]),
                        {"tolerance": float(c["tolerance"]),
@@ -187,7 +195,8 @@ def _pair_check(case: str, variant: str, run_a: Mapping, run_b: Mapping, obs: st
         return check_row(**row, verdict="not-comparable",
                          reason=f"reference engine {bad_b[1]}")
     for name, th in ((a_name, th_a), (b_name, th_b)):
-        if th is not None and th.get("verdict") == "not-comparable":
+        if th is not None and th.get("verdict") == "not-comparable" and \
+                th.get("reference_kind") != NO_THEORY_KIND:
             return check_row(**row, verdict="not-comparable",
                              reason=f"{name}: {th.get('reason') or 'not comparable with theory'}")
     if a is None and b is None:

@@ -26,9 +26,9 @@ def raises_for(case, overrides, field):
 
 
 # --- registry -----------------------------------------------------------------------------
-def test_registry_lists_the_four_design_cases_in_a_fixed_order():
+def test_registry_lists_the_four_design_cases_then_settling_in_a_fixed_order():
     assert list(CASES) == ["elastic_impact", "restitution_drop", "friction_slope",
-                           "bonded_beam_break"]
+                           "bonded_beam_break", "settling"]
     assert [c.name for c in all_cases()] == list(CASES)
 
 
@@ -47,6 +47,8 @@ def test_every_case_has_every_common_parameter_and_the_design_observables():
         "friction_slope": ["acceleration_m_s2", "angular_acceleration_rad_s2",
                            "slip_velocity_m_s"],
         "bonded_beam_break": ["tip_deflection_m", "break_load_N", "broken_bond_index"],
+        "settling": ["bed_height_m", "mean_height_m", "packing_fraction",
+                     "coordination_number", "settling_time_s", "kinetic_energy_ratio"],
     }
     for case in all_cases():
         names = [p.name for p in case.parameters]

@@ -1,7 +1,8 @@
-"""The case registry: the four benchmarks of DESIGN.md, in a fixed order.
+"""The case registry: the four benchmarks of DESIGN.md, then ``settling`` (the many-sphere
+statistical cross-check and the ``workbench bench`` scenario), in a fixed order.
 
 >>> [c.name for c in all_cases()]
-['elastic_impact', 'restitution_drop', 'friction_slope', 'bonded_beam_break']
+['elastic_impact', 'restitution_drop', 'friction_slope', 'bonded_beam_break', 'settling']
 """
 
 from __future__ import annotations
@@ -14,13 +15,15 @@ from .bonded_beam_break import BondedBeamBreak
 from .elastic_impact import ElasticImpact
 from .friction_slope import FrictionSlope
 from .restitution_drop import RestitutionDrop
+from .settling import Settling
 
 __all__ = ["CASES", "Case", "Observable", "Parameter", "Reference", "Tolerance", "all_cases",
            "get_case"]
 
 #: name -> case, in the order the default suite runs them.
 CASES: dict[str, Case] = {c.name: c for c in (ElasticImpact(), RestitutionDrop(),
-                                               FrictionSlope(), BondedBeamBreak())}
+                                               FrictionSlope(), BondedBeamBreak(),
+                                               Settling())}
 
 
 def get_case(name: str) -> Case:

@@ -1,0 +1,359 @@
+"""``workbench bench``: throughput of every engine on the same settling scenario (DESIGN.md).
+
+The scenario is the ``settling`` case with ``--n-particles N`` spheres (default 8000), run for
+exactly ``--steps S`` steps (default 2000) of the case's time step (1e-5 s at the defaults),
+identical for every engine, output only at the first and the last step. Engines run one after
+another, each on one core: the engine's profile is used for its executable and environment, but
+its launcher (mpirun) is dropped and its thread count pinned to 1 (``OMP_NUM_THREADS=1`` and the
+other BLAS thread variables; YADE ``-j1``).
+
+Each run is timed twice:
+
+* ``wall_s`` — the stepping alone, as the engine's own timer or a marker reports it:
+  LIGGGHTS and LAMMPS "Loop time of X on 1 procs" in their log minus the output time of the
+  log's timing breakdown (LIGGGHTS "Outpt time", LAMMPS "Output" avg; the two output frames are
+  written inside the loop); YADE: ``time.perf_counter()`` marks in the script's per-step hook,
+  after the step-0 output and before the step-S output, i.e. S force evaluations and S
+  integrations (the bench renders the production script with that hook wrapped, nothing else
+  changed); own_solver: ``wall_s`` in its ``status.json`` (the stepping, set-up and table
+  building excluded);
+* the process wall time, measured here around the whole engine process; ``startup_s`` is the
+  rest (start-up, input parsing, set-up, writing the output): process wall time − wall_s.
+
+``particle_steps_per_s = n_particles × steps / wall_s``. The peak resident memory of the engine
+process (``peak_rss_MiB``) is its ``ru_maxrss`` as reported by GNU time (``/usr/bin/time -f
+%M``, which starts the engine); None when GNU time is missing (see ``run_process`` for why not
+``os.wait4`` here). The bench starts the engine itself, in its own process group with stdin from
+/dev/null (like the runner's ``run_command``, which has no place for the time wrapper).
+
+After the run the adapter's own checks are applied (exit status, error markers, then ``read``:
+every sphere present, finite values, no energy growth), so a blown-up or failed run is reported
+as such (exit status 3), never as a throughput.
+
+The run directories go to a temporary folder, removed at the end unless a run failed (its path is
+printed then).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from .cases import get_case
+from .engines import ENGINE_NAMES, Engine, check_engine_name, get_engine
+from .engines.base import STDERR_FILE, STDOUT_FILE, RunRecord
+from .errors import InputError, WorkbenchError
+from .profile import Config
+from .scenario import Scenario
+
+DEFAULT_N_PARTICLES = (8000,)
+DEFAULT_STEPS = 2000
+#: Per-run timeout when the engine's profile sets none (YADE at N = 8000 runs ~15 steps/s).
+DEFAULT_TIMEOUT_S = 3600.0
+EXIT_OK, EXIT_INPUT, EXIT_RUN = 0, 2, 3
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+YADE_TIMING_FILE = "bench_timing.json"
+
+#: The YADE production script with its per-step hook wrapped by two timer marks.
+YADE_BENCH_TEMPLATE = """{% extends "run.py.j2" %}
+{% block run %}
+# --- workbench bench: stepping timer ------------------------------------------------------
+# 'start' after the step-0 hook (its output frame written), 'end' when the hook of step
+# N_STEPS is entered (before the last frame): N_STEPS force evaluations and integrations.
+import time as wb_bench_time
+WB_BENCH = {}
+wb_step_unbenched = wb_step
+
+
+def wb_step():
+    s = O.iter
+    if s == N_STEPS:
+        WB_BENCH['end'] = wb_bench_time.perf_counter()
+    wb_step_unbenched()
+    if s == 0:
+        WB_BENCH['start'] = wb_bench_time.perf_counter()
+
+
+{{ super() }}
+with open('""" + YADE_TIMING_FILE + """', 'w') as out:
+    json.dump({'wall_s': WB_BENCH['end'] - WB_BENCH['start'], 'steps': N_STEPS}, out)
+{% endblock %}
+"""
+
+
+@dataclass
+class BenchRow:
+    engine: str
+    n_particles: int
+    steps: int
+    startup_s: float | None = None
+    wall_s: float | None = None
+    particle_steps_per_s: float | None = None
+    peak_rss_MiB: float | None = None
+    process_wall_s: float | None = None
+    timer: str = ""
+    status: str = "ok"
+    reason: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in out.items()}
+
+
+# --- inputs ----------------------------------------------------------------------------------
+def _steps(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError("--steps", value, "an integer >= 1")
+    return value
+
+
+def bench_scenarios(n_particles: Sequence[int], steps: int) -> dict[int, Scenario]:
+    """N -> the settling bench scenario, all built (and validated) before anything runs."""
+    case = get_case("settling")
+    out = {}
+    for n in n_particles:
+        try:
+            out[n] = case.bench_scenario(n, steps)
+        except InputError as exc:
+            if exc.field == "n_particles":
+                raise InputError("--n-particles", n, exc.allowed, exc.hint) from exc
+            raise
+    return out
+
+
+def pinned(engine: Engine) -> Engine:
+    """The same adapter with its launcher dropped and one thread (one core, no MPI)."""
+    profile = dataclasses.replace(engine.profile, launcher=(), threads=1)
+    return type(engine)(profile)
+
+
+def select_engines(names: Sequence[str] | None, config: Config) -> list[Engine]:
+    if names:
+        engines = []
+        for name in names:
+            engine = get_engine(check_engine_name(name), config)
+            if not engine.available():
+                raise InputError("--engine", name, "an available engine (see workbench doctor)",
+                                 engine.availability().reason)
+            if engine.name not in [e.name for e in engines]:
+                engines.append(engine)
+        return engines
+    return [e for e in (get_engine(n, config) for n in ENGINE_NAMES) if e.available()]
+
+
+# --- the timers ------------------------------------------------------------------------------
+def _log_text(path: Path) -> str:
+    return path.read_text(errors="replace") if path.exists() else ""
+
+
+def loop_and_output_time(log: str) -> tuple[float | None, float]:
+    """("Loop time of X" summed over the log's runs, output time of the timing breakdown)."""
+    loops = re.findall(r"^Loop time of (\S+) on \d+ procs", log, re.MULTILINE)
+    if not loops:
+        return None, 0.0
+    # LAMMPS: "Output  | min | avg | max | ..."; LIGGGHTS: "Outpt time (%) = X (pct)"
+    outputs = [float(m) for m in re.findall(r"^Output\s*\|\s*\S+\s*\|\s*(\S+)", log,
+                                            re.MULTILINE)]
+    outputs += [float(m) for m in re.findall(r"^Outpt time \(%\) = (\S+)", log, re.MULTILINE)]
+    return sum(float(x) for x in loops), sum(outputs)
+
+
+def stepping_time(engine_name: str, workdir: Path) -> tuple[float | None, str]:
+    """(seconds of stepping, how it was measured) from the run directory."""
+    if engine_name in ("liggghts", "lammps"):
+        log_name = "log.liggghts" if engine_name == "liggghts" else "log.lammps"
+        loop, output = loop_and_output_time(_log_text(workdir / log_name))
+        if loop is None:
+            return None, f"no 'Loop time' line in {log_name}"
+        return loop - output, (f"{log_name}: Loop time {loop:.6g} s minus output "
+                               f"{output:.3g} s")
+    path = workdir / (YADE_TIMING_FILE if engine_name == "yade" else "status.json")
+    try:
+        data = json.loads(path.read_text())
+        wall = float(data["wall_s"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None, f"no wall_s in {path.name}"
+    how = ("perf_counter marks around steps 0..S in the script" if engine_name == "yade"
+           else "own_solver status.json wall_s")
+    return wall, how
+
+
+# --- running one engine ----------------------------------------------------------------------
+def render(engine: Engine, scenario: Scenario):
+    bundle = engine.render(scenario)
+    if engine.name == "yade":
+        from .engines import yade as yade_module
+
+        env = yade_module._environment()
+        env.loader = jinja2.ChoiceLoader([jinja2.DictLoader({"bench.py.j2":
+                                                             YADE_BENCH_TEMPLATE}), env.loader])
+        script = env.get_template("bench.py.j2").render(**engine._context(scenario))
+        bundle = dataclasses.replace(bundle, files={**bundle.files, bundle.entry: script})
+    return bundle
+
+
+def _environment(engine: Engine) -> dict[str, str]:
+    env = engine.environment()
+    env.update({k: "1" for k in THREAD_VARIABLES})
+    return env
+
+
+def gnu_time() -> str | None:
+    """GNU time (``/usr/bin/time``, Debian package ``time``), or None."""
+    path = shutil.which("time", path="/usr/bin:/bin")
+    return path if path and os.access(path, os.X_OK) else None
+
+
+def run_process(argv: list[str], workdir: Path, env: dict[str, str], timeout_s: float
+                ) -> tuple[int, float, float, float | None]:
+    """(exit code, started, process wall seconds, peak RSS MiB or None) of one engine process,
+    in its own process group, stdin /dev/null, stdout and stderr to files; the whole group is
+    killed after ``timeout_s``.
+
+    The peak RSS is GNU time's ``%M`` (the engine's ``ru_maxrss`` as GNU time, a 1 MiB process,
+    reaps it). Not ``os.wait4`` on a child of this interpreter: Linux carries a process's
+    high-water RSS across ``exec``, so a child forked from this ~150 MiB Python would report at
+    least that much whatever the engine used."""
+    timer_exe = gnu_time()
+    rss_file = workdir / "bench_rss.txt"
+    full = ([timer_exe, "-f", "%M", "-o", str(rss_file), "--"] if timer_exe else []) + argv
+    with open(workdir / STDOUT_FILE, "wb") as out, open(workdir / STDERR_FILE, "wb") as err:
+        started = time.time()
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(full, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
+                                stdout=out, stderr=err, start_new_session=True)
+        try:
+            code = proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired as exc:
+            _kill_group(proc)
+            raise TimeoutError(f"no result after {timeout_s:g} s; process group killed") from exc
+        except BaseException:
+            _kill_group(proc)
+            raise
+        wall = time.perf_counter() - t0
+        _kill_group(proc)  # helpers left in the group
+    rss = None
+    if timer_exe and rss_file.exists():
+        lines = rss_file.read_text().split()
+        if lines and lines[-1].isdigit():
+            rss = int(lines[-1]) / 1024.0
+    return code, started, wall, rss
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    proc.wait()
+
+
+def bench_one(engine: Engine, scenario: Scenario, steps: int, workdir: Path) -> BenchRow:
+    n = len(scenario.spheres)
+    row = BenchRow(engine=engine.name, n_particles=n, steps=steps)
+    support = engine.supports(scenario)
+    if not support:
+        row.status, row.reason = "unsupported", support.reason
+        return row
+    try:
+        bundle = render(engine, scenario)
+        bundle.write(workdir)
+        argv = [str(a) for a in engine.command(bundle, workdir)]
+        timeout = engine.profile.timeout_s or DEFAULT_TIMEOUT_S
+        code, started, process_wall, rss = run_process(argv, workdir, _environment(engine),
+                                                       timeout)
+        record = RunRecord(engine=engine.name, argv=argv, returncode=code, started=started,
+                           ended=started + process_wall, workdir=workdir)
+        engine.check_output(record)
+        engine.read(workdir)  # the adapter's sanity checks: all spheres, finite, no blow-up
+    except TimeoutError as exc:
+        row.status, row.reason = "timeout", str(exc)
+        return row
+    except WorkbenchError as exc:
+        row.status = getattr(exc, "status", "error") or "error"
+        row.reason = str(exc).splitlines()[0]
+        return row
+    wall, how = stepping_time(engine.name, workdir)
+    row.peak_rss_MiB, row.process_wall_s, row.timer = rss, process_wall, how
+    if wall is None or not wall > 0.0:
+        row.status, row.reason = "error", f"no stepping time: {how}"
+        return row
+    row.wall_s = wall
+    row.startup_s = max(process_wall - wall, 0.0)
+    row.particle_steps_per_s = n * steps / wall
+    return row
+
+
+# --- the command -----------------------------------------------------------------------------
+def _fmt(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def print_table(rows: list[BenchRow], file=sys.stdout) -> None:
+    head = (f"{'engine':9} {'N':>7} {'steps':>6} {'startup_s':>10} {'wall_s':>9} "
+            f"{'particle-steps/s':>17} {'peak RSS MiB':>13}  status")
+    print(head, file=file)
+    for r in rows:
+        status = r.status if r.status == "ok" else f"{r.status}: {r.reason}"
+        print(f"{r.engine:9} {r.n_particles:>7} {r.steps:>6} {_fmt(r.startup_s, '10.4g')} "
+              f"{_fmt(r.wall_s, '9.4g')} {_fmt(r.particle_steps_per_s, '17.4g')} "
+              f"{_fmt(r.peak_rss_MiB, '13.1f')}  {status}", file=file)
+    for n in dict.fromkeys(r.n_particles for r in rows):
+        by = {r.engine: r for r in rows if r.n_particles == n and r.status == "ok"}
+        if "own" in by and "liggghts" in by:
+            ratio = by["own"].particle_steps_per_s / by["liggghts"].particle_steps_per_s
+            print(f"N = {n}: own / LIGGGHTS = {ratio:.3g}", file=file)
+
+
+def run_bench(args, config: Config) -> int:
+    steps = _steps(DEFAULT_STEPS if getattr(args, "steps", None) is None else args.steps)
+    ns = list(dict.fromkeys(getattr(args, "n_particles", None) or DEFAULT_N_PARTICLES))
+    scenarios = bench_scenarios(ns, steps)
+    engines = [pinned(e) for e in select_engines(getattr(args, "engine", None), config)]
+    if not engines:
+        raise InputError("--engine", None, "an available engine (none is; see workbench doctor)")
+    as_json = bool(getattr(args, "json", False))
+    root = Path(tempfile.mkdtemp(prefix="workbench-bench-"))
+    rows: list[BenchRow] = []
+    try:
+        for n in ns:
+            for engine in engines:
+                workdir = root / f"{engine.name}-n{n}-s{steps}"
+                workdir.mkdir()
+                if not as_json:
+                    print(f"bench: {engine.name}, N = {n}, {steps} steps ...", file=sys.stderr,
+                          flush=True)
+                rows.append(bench_one(engine, scenarios[n], steps, workdir))
+    finally:
+        failed = [r for r in rows if r.status not in ("ok", "unsupported")]
+        if failed or len(rows) < len(ns) * len(engines):
+            print(f"bench: run directories kept in {root}", file=sys.stderr)
+        else:
+            shutil.rmtree(root, ignore_errors=True)
+    if as_json:
+        print(json.dumps([r.to_dict() for r in rows], indent=1, allow_nan=False))
+    else:
+        dt = next(iter(scenarios.values())).dt_s
+        print(f"settling bench: dt = {dt:g} s, {steps} steps, one core per engine")
+        print_table(rows)
+    return EXIT_RUN if failed else EXIT_OK
+
+
+__all__ = ["BenchRow", "bench_one", "bench_scenarios", "loop_and_output_time", "run_bench",
+           "stepping_time"]
