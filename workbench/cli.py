@@ -114,8 +114,8 @@ def cmd_explain(args) -> int:
     params = case.resolve(_sets(args))
     scenario = case.build(params)
     est = critical_time_step(scenario)
+    story = case.explain(params)
     print(f"# {case.name}: {case.description}\n")
-    print(case.explain(params) if hasattr(case, "explain") else "")
     print("## Parameters")
     for name, value in params.items():
         print(f"  {name} = {value}")
@@ -125,7 +125,9 @@ def cmd_explain(args) -> int:
         print(f"  {obs} = {ref.value!r}{note}")
     print(f"\n## Time step\n  dt = {scenario.dt_s:.6g} s, dt_crit = {est.dt_crit_s:.6g} s "
           f"(limited by {est.limited_by}), Rayleigh time = {est.rayleigh_s:.6g} s, "
-          f"{scenario.n_steps} steps")
+          f"{scenario.n_steps} steps ({story['dt_source']}; "
+          f"{story['steps_per_time_scale']:.0f} steps per {story['time_scale_s']:.4g} s "
+          f"contact time)")
     print("\n## Native parameters per engine")
     for engine in all_engines(_config(args)):
         if not engine.available():
@@ -180,41 +182,110 @@ def _select_engines(args, config: Config):
         for name in args.engine:
             engine = get_engine(check_engine_name(name), config)
             if not engine.available():
+                _refuse_configured(engine)
                 raise InputError("--engine", name, "an available engine (see workbench doctor)",
                                  engine.availability().reason)
             engines.append(engine)
         return engines
-    return [e for e in all_engines(config) if e.available()]
+    engines = []
+    for engine in all_engines(config):
+        if engine.available():
+            engines.append(engine)
+        else:
+            _refuse_configured(engine)
+    return engines
+
+
+def _refuse_configured(engine) -> None:
+    """A configuration file that names an executable that cannot be used is bad input (exit
+    2, naming the file, the key and the value), not an engine silently left out."""
+    if engine.profile.executable:
+        raise InputError(f"{engine.profile.source}: [engines.{engine.name}] executable",
+                         engine.profile.executable,
+                         "the path of an executable file that runs the engine",
+                         engine.availability().reason)
+
+
+def _positive_int(option: str, value, *, allow_none: bool = True) -> int | None:
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError(option, value, "an integer >= 1")
+    return value
 
 
 def cmd_run(args) -> int:
+    import math
+    import os
+    import signal
+
     from comparisons.report import complete_summary, write_reports
 
-    from .runner import Runner, exit_status, plan, write_summary
+    from .executors import SlurmOptions, make_executor
+    from .runner import Progress, Runner, RunSettings, exit_status, mpi_capable, plan, write_summary
 
+    # runner options first: a bad one is refused before any engine is probed
+    ranks = _positive_int("--mpi-ranks", args.mpi_ranks, allow_none=False)
+    jobs = _positive_int("--jobs", args.jobs)
+    if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
+        raise InputError("--timeout", args.timeout, "a positive finite number of seconds")
+    slurm_opts = None
+    if args.executor == "slurm":
+        slurm_opts = SlurmOptions(partition=args.slurm_partition,
+                                  time_min=_positive_int("--slurm-time-min", args.slurm_time_min,
+                                                         allow_none=False),
+                                  cpus_per_task=_positive_int("--slurm-cpus-per-task",
+                                                              args.slurm_cpus_per_task))
+    elif (args.slurm_partition is not None or args.slurm_cpus_per_task is not None
+          or args.slurm_time_min != 60):
+        raise InputError("--slurm-*", "(with --executor local)",
+                         "SLURM options only with --executor slurm")
     config = _config(args)
-    engines = _select_engines(args, config)
     sets = _sets(args)
     sweeps = [parse_sweep(s) for s in args.sweep or []]
+    if args.cases:  # every case and parameter validated before any engine is even probed
+        plan(args.cases, [], _variants_factory(sets, sweeps))
+    elif sets or sweeps:
+        raise InputError("--set/--sweep", "(no CASE)", "name a CASE to set parameters of")
+    engines = _select_engines(args, config)
+    if ranks > 1:
+        serial = [e.name for e in engines if not mpi_capable(e)]
+        if args.engine and serial:
+            raise InputError("--mpi-ranks", ranks, "1 for engines without MPI; MPI runs on "
+                             "liggghts and lammps", f"not on {', '.join(serial)}")
+    if jobs is None:  # default: every core busy, none oversubscribed
+        jobs = max(1, (os.cpu_count() or 1) // ranks)
     if args.cases:
         specs = plan(args.cases, engines, _variants_factory(sets, sweeps))
     else:
-        if sets or sweeps:
-            raise InputError("--set/--sweep", "(no CASE)", "name a CASE to set parameters of")
         specs = []
         for case_name, variant_list in default_suite():
             specs += plan([case_name], engines, lambda case, vl=variant_list: vl)
     out = Path(args.out or f"results/run-{time.strftime('%Y%m%d-%H%M%S')}")
+    executor = make_executor(args.executor, jobs=jobs, out_dir=out.resolve(), slurm=slurm_opts)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"workbench: {len(specs)} runs on {', '.join(e.name for e in engines)} -> {out}")
-    runner = Runner(out, config, jobs=args.jobs, timeout_s=args.timeout, force=args.force,
-                    progress=lambda m: print(m, flush=True))
+    mpi = f", {ranks} MPI ranks on liggghts/lammps" if ranks > 1 else ""
+    print(f"workbench: {len(specs)} runs on {', '.join(e.name for e in engines)} -> {out} "
+          f"({args.executor}, {jobs} at a time{mpi})", flush=True)
+    runner = Runner(out, config, jobs=jobs, timeout_s=args.timeout, force=args.force,
+                    settings=RunSettings(mpi_ranks=ranks), executor=executor,
+                    progress=Progress(sys.stdout))
+
+    def _terminate(signum, frame):  # SIGTERM (kill, a batch system) stops like Ctrl-C
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         summary = runner.run_all(specs)
     except KeyboardInterrupt:
-        print("workbench: interrupted; finished runs are kept, rerun the same command to "
-              "resume", file=sys.stderr)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break this
+        if runner.partial is not None:
+            write_summary(out, runner.partial)
+        print("\nworkbench: interrupted; finished runs are kept, running ones are marked "
+              "interrupted; rerun the same command to resume", file=sys.stderr)
         return EXIT_RUN
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     # The cross-engine and curve checks count for the exit status like the theory checks.
     summary = complete_summary(out, summary)
     path = write_summary(out, summary)
@@ -296,6 +367,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", metavar="DIR")
     run.add_argument("--timeout", type=float, default=None, help="per-run timeout in seconds")
     run.add_argument("--force", action="store_true", help="redo finished runs")
+    run.add_argument("--executor", choices=["local", "slurm"], default="local",
+                     help="where runs execute: a local pool (default) or SLURM via submitit")
+    run.add_argument("--slurm-partition", metavar="NAME", help="SLURM partition")
+    run.add_argument("--slurm-time-min", type=int, default=60, metavar="MIN",
+                     help="SLURM time limit per run, minutes (default 60)")
+    run.add_argument("--slurm-cpus-per-task", type=int, metavar="N",
+                     help="SLURM cpus per run (default: the MPI ranks)")
+    run.add_argument("--mpi-ranks", type=int, default=1, metavar="N",
+                     help="MPI ranks per run on liggghts and lammps (default 1)")
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser("report", help="write the reports of a results directory")
@@ -315,10 +395,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "jobs", 1) is None:
-        import os
-
-        args.jobs = os.cpu_count() or 1
     try:
         return args.func(args)
     except InputError as exc:

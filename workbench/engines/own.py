@@ -19,6 +19,7 @@ from .. import __version__
 from ..damping import damping_ratio
 from ..errors import ParseError, UnstableRun
 from ..scenario import Scenario
+from ..timestep import effective_modulus, effective_shear_modulus
 from ..trajectory import Trajectory
 from .base import Availability, Engine, InputBundle, RunRecord, Support, scenario_file
 
@@ -151,8 +152,44 @@ class OwnEngine(Engine):
             out[f"youngs_modulus_Pa[{m.name}]"] = (
                 "inf" if math.isinf(m.youngs_modulus_Pa) else m.youngs_modulus_Pa)
             out[f"poisson_ratio[{m.name}]"] = m.poisson_ratio
-        if law.normal_model == "hooke":
-            out["k_n_N_m"] = float(law.normal_stiffness_N_m)
+        out.update(self._contact_constants(scenario))
+        return out
+
+    @staticmethod
+    def _contact_constants(scenario: Scenario) -> dict[str, float]:
+        """E*, G*, R*, m*, the normal stiffness and the dashpot own_solver uses for the first
+        sphere against the first wall and against a sphere like itself, at the case's expected
+        overlap (Hertz: tangent stiffness S_n = 2 E* sqrt(R* delta), c_n = 2 sqrt(5/6) zeta
+        sqrt(m* S_n); Hooke: c_n = 2 zeta sqrt(m* k_n))."""
+        law = scenario.contact
+        zeta = damping_ratio(law.restitution, law.damping_law)
+        s = scenario.spheres[0]
+        mat = scenario.material(s.material)
+        overlap = scenario.max_overlap_m or 0.01 * s.radius_m
+        partners = [("sphere_wall", scenario.material(w.material), math.inf, math.inf)
+                    for w in scenario.walls[:1]]
+        partners.append(("sphere_sphere", mat, s.radius_m, s.mass_kg))
+        out: dict[str, float] = {"expected_overlap_m": overlap}
+        for label, other, radius, mass in partners:
+            e_star = effective_modulus(mat.youngs_modulus_Pa, mat.poisson_ratio,
+                                       other.youngs_modulus_Pa, other.poisson_ratio)
+            g_star = effective_shear_modulus(mat.youngs_modulus_Pa, mat.poisson_ratio,
+                                             other.youngs_modulus_Pa, other.poisson_ratio)
+            r_star = s.radius_m if math.isinf(radius) else s.radius_m * radius / (
+                s.radius_m + radius)
+            m_star = s.mass_kg if math.isinf(mass) else s.mass_kg * mass / (s.mass_kg + mass)
+            out.update({f"E_star_Pa[{label}]": e_star, f"G_star_Pa[{label}]": g_star,
+                        f"R_star_m[{label}]": r_star, f"m_star_kg[{label}]": m_star})
+            if law.normal_model == "hooke":
+                k_n = float(law.normal_stiffness_N_m)
+                out[f"k_n_N_m[{label}]"] = k_n
+                out[f"c_n_N_s_m[{label}]"] = 2.0 * zeta * math.sqrt(m_star * k_n)
+            else:
+                s_n = 2.0 * e_star * math.sqrt(r_star * overlap)
+                out[f"S_n_N_m[{label}]"] = s_n
+                out[f"c_n_N_s_m[{label}]"] = (
+                    2.0 * math.sqrt(5.0 / 6.0) * zeta * math.sqrt(m_star * s_n))
+                out[f"k_t_N_m[{label}]"] = 8.0 * g_star * math.sqrt(r_star * overlap)
         return out
 
 
