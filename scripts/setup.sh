@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Idempotent set-up for `make demo` and `make test` on Debian 12:
 #   1. Debian packages: the engines (liggghts, yade) and the headless tools the tests use
-#      (chromium for the report test, libosmesa6 for off-screen pyvista rendering).
+#      (chromium for the report test, libosmesa6 for off-screen pyvista rendering, slurm-wlm
+#      and munge for the single-node SLURM test of the cluster executor, GNU time for the peak
+#      memory that `workbench bench` reports).
 #   2. A virtual environment at .venv with the workbench and its dependencies, including the
 #      pinned lammps and mpich wheels. Reinstalled only when pyproject.toml changes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-DEB_PACKAGES=(liggghts yade chromium libosmesa6)
+DEB_PACKAGES=(liggghts yade chromium libosmesa6 slurm-wlm munge time)
 missing=()
 for pkg in "${DEB_PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

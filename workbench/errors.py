@@ -68,3 +68,11 @@ class UnstableRun(EngineRunError):
     def __init__(self, message: str, **kw) -> None:
         kw.setdefault("status", "unstable")
         super().__init__(message, **kw)
+
+
+class EngineInterrupted(EngineRunError):
+    """The runner was interrupted (Ctrl-C, SIGTERM) and killed the engine's process group."""
+
+    def __init__(self, message: str, **kw) -> None:
+        kw.setdefault("status", "interrupted")
+        super().__init__(message, **kw)

@@ -1,36 +1,56 @@
 """Plan and execute runs: case variant x engine -> run directory -> observables -> checks.
 
 Planning builds every scenario first, so bad input fails (exit 2) before anything runs. Each run
-goes through the named stages render -> run -> read -> sanity -> observe -> check; a failed run
-keeps its evidence in its directory and never stops the rest of the suite.
+goes through the named stages prepare (version, support, render, key) -> run -> read -> sanity
+-> observe -> check; a failed run keeps its evidence in its directory and never stops the rest
+of the suite. Where the runs execute is the executor's business (``workbench.executors``: a
+local pool, or SLURM through submitit); the run store contract is the same for both.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+import os
 import platform
 import shutil
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from . import __version__
 from .cases import get_case
 from .engines import Engine, get_engine
+from .engines.base import InputBundle, output_tail, reset_interrupt
 from .errors import EngineRunError, InputError, WorkbenchError
 from .profile import Config
 from .scenario import Scenario
-from .store import RUN_FILE, atomic_write_json, host, read_run, run_dir_name, run_key
+from .store import (
+    ATTEMPTS_DIR,
+    REUSABLE_STATUSES,
+    RUN_FILE,
+    RUNS_DIR,
+    STORE_SCHEMA_VERSION,
+    atomic_write_json,
+    claim,
+    host,
+    read_run,
+    run_dir_name,
+    run_key,
+)
 from .timestep import critical_time_step
 
 SUMMARY_SCHEMA_VERSION = 1
+#: Per-run timeout when neither --timeout nor the engine profile's timeout_s sets one: long
+#: enough for the largest default-suite run (seconds here) by two orders of magnitude, short
+#: enough that a hung engine does not hold a suite for the night.
 DEFAULT_TIMEOUT_S = 900.0
+FAILED_STATUSES = ("error", "timeout", "interrupted")
 
 
 @dataclass(frozen=True)
@@ -45,13 +65,41 @@ class RunSpec:
     expect_unstable: bool = False
 
 
+@dataclass(frozen=True)
+class RunSettings:
+    """Runner settings that can change a run's numbers; they are part of the run key."""
+
+    mpi_ranks: int = 1
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mpi_ranks, int) or isinstance(self.mpi_ranks, bool) \
+                or self.mpi_ranks < 1:
+            raise InputError("--mpi-ranks", self.mpi_ranks, "an integer >= 1")
+
+
 @dataclass
 class RunOutcome:
     record: dict[str, Any]
     checks: list[dict[str, Any]] = field(default_factory=list)
+    reused: bool = False  # a finished run from the store, not executed now
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A run after the pure stages: rendered, keyed, its directory known; ready to execute
+    here or on a cluster node (it pickles)."""
+
+    spec: RunSpec
+    bundle: InputBundle
+    key: str
+    run_dir: Path
+    base: dict[str, Any]
+    timeout_s: float
 
 
 def _jsonable(value: Any) -> Any:
+    if isinstance(value, bool) or value is None or isinstance(value, str | int):
+        return value
     if isinstance(value, float):
         if math.isinf(value):
             return "inf" if value > 0 else "-inf"
@@ -60,6 +108,8 @@ def _jsonable(value: Any) -> Any:
         return {str(k): _jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [_jsonable(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
     if hasattr(value, "item"):  # numpy scalars
         return _jsonable(value.item())
     return value
@@ -72,9 +122,19 @@ def plan(case_names: Sequence[str], engines: Sequence[Engine],
     for name in case_names:
         case = get_case(name)
         for overrides in variants(case):
-            params = case.resolve(overrides)
-            scenario = case.build(params)
-            dt_crit = critical_time_step(scenario).dt_crit_s
+            try:
+                params = case.resolve(overrides)
+                scenario = case.build(params)
+                dt_crit = critical_time_step(scenario).dt_crit_s
+            except InputError:
+                raise
+            except (ArithmeticError, ValueError) as exc:
+                # a value inside a parameter's declared range that the case still cannot
+                # compute with (an overflow): bad input naming what was set, not a traceback
+                raise InputError(", ".join(sorted(overrides)) or "(defaults)",
+                                 ", ".join(f"{k}={v}" for k, v in sorted(overrides.items())),
+                                 f"values case {case.name} can compute a scenario from",
+                                 f"{type(exc).__name__}: {exc}") from exc
             expect_unstable = bool(scenario.force_dt and scenario.dt_s > dt_crit)
             variant = case.variant(params)
             for engine in engines:
@@ -83,27 +143,145 @@ def plan(case_names: Sequence[str], engines: Sequence[Engine],
     return specs
 
 
+def mpi_capable(engine: Engine) -> bool:
+    """LIGGGHTS and LAMMPS can run one scenario on several MPI ranks (``mpi_launcher``)."""
+    return callable(getattr(engine, "mpi_launcher", None))
+
+
+# --- progress ------------------------------------------------------------------------------
+class Progress:
+    """Runs done / total and failures so far. On a terminal one line rewritten in place (with
+    the runs in flight); otherwise one plain line per finished run, for logs and CI."""
+
+    def __init__(self, stream: TextIO | None = None, *, tty: bool | None = None,
+                 write: Callable[[str], None] | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stdout
+        self.tty = bool(tty if tty is not None else
+                        (write is None and hasattr(self.stream, "isatty")
+                         and self.stream.isatty()))
+        self._write = write
+        self.total = self.done = self.failed = self.running = 0
+        self._lock = threading.Lock()
+        self._last_width = 0
+
+    def _emit(self, line: str) -> None:
+        if self._write is not None:
+            self._write(line)
+            return
+        if self.tty:
+            pad = max(0, self._last_width - len(line))
+            self.stream.write("\r" + line + " " * pad)
+            self._last_width = len(line)
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def _status_line(self, last: str = "") -> str:
+        failed = f", {self.failed} failed" if self.failed else ""
+        running = f", {self.running} running" if self.running else ""
+        return f"[{self.done}/{self.total}] runs done{failed}{running}" + (
+            f"  last: {last}" if last else "")
+
+    def start(self, total: int) -> None:
+        with self._lock:
+            self.total, self.done, self.failed, self.running = total, 0, 0, 0
+            if self.tty:
+                self._emit(self._status_line())
+
+    def started(self) -> None:
+        with self._lock:
+            self.running += 1
+
+    def finished(self, label: str, status: str, failed: bool, note: str = "") -> None:
+        with self._lock:
+            self.done += 1
+            self.running = max(0, self.running - 1)
+            self.failed += bool(failed)
+            if self.tty:
+                self._emit(self._status_line(f"{label}: {status}"))
+            else:
+                so_far = f" ({self.failed} failed so far)" if self.failed else ""
+                self._emit(f"[{self.done}/{self.total}] {label}: {status}{note}{so_far}")
+
+    def message(self, text: str) -> None:
+        with self._lock:
+            if self.tty:
+                self.stream.write("\r" + " " * self._last_width + "\r" + text + "\n")
+                self.stream.flush()
+                self._emit(self._status_line())
+            else:
+                self._emit(text)
+
+    def close(self) -> None:
+        with self._lock:
+            if self.tty and self._write is None:
+                self.stream.write("\n")
+                self.stream.flush()
+
+
+def _as_progress(progress: Progress | Callable[[str], None] | None) -> Progress:
+    if isinstance(progress, Progress):
+        return progress
+    if progress is None:
+        return Progress(write=lambda line: None)
+    return Progress(write=progress)
+
+
+# --- the runner ------------------------------------------------------------------------------
 class Runner:
     def __init__(self, out_dir: Path, config: Config, *, jobs: int = 1,
                  timeout_s: float | None = None, force: bool = False,
-                 progress: Callable[[str], None] | None = None) -> None:
-        self.out_dir = Path(out_dir)
+                 settings: RunSettings | None = None, executor: Any = None,
+                 progress: Progress | Callable[[str], None] | None = None) -> None:
+        self.out_dir = Path(out_dir).resolve()
         self.config = config
         self.jobs = max(1, int(jobs))
+        if timeout_s is not None and not (timeout_s > 0 and math.isfinite(timeout_s)):
+            raise InputError("--timeout", timeout_s, "a positive finite number of seconds")
         self.timeout_s = timeout_s
         self.force = force
-        self.progress = progress or (lambda msg: None)
+        self.settings = settings or RunSettings()
+        self.executor = executor
+        self.progress = _as_progress(progress)
         self._engines: dict[str, Engine] = {}
         self._lock = threading.Lock()
 
+    def __getstate__(self) -> dict[str, Any]:  # shipped to a cluster node by submitit
+        state = dict(self.__dict__)
+        state.update(_engines={}, _lock=None, executor=None, progress=None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+        self.progress = _as_progress(None)
+
     def engine(self, name: str) -> Engine:
+        """The engine, its profile adjusted to the runner settings (the MPI launcher)."""
         with self._lock:
             if name not in self._engines:
-                self._engines[name] = get_engine(name, self.config)
+                engine = get_engine(name, self.config)
+                if self.settings.mpi_ranks > 1 and mpi_capable(engine):
+                    engine.profile = dataclasses.replace(
+                        engine.profile,
+                        launcher=tuple(engine.mpi_launcher(self.settings.mpi_ranks)))
+                self._engines[name] = engine
             return self._engines[name]
 
-    # --- one run -------------------------------------------------------------------------
-    def execute(self, spec: RunSpec) -> RunOutcome:
+    def ranks_of(self, engine: Engine) -> int:
+        return self.settings.mpi_ranks if mpi_capable(engine) else 1
+
+    def key_settings(self, engine: Engine) -> dict[str, Any]:
+        """What of the launch can change the numbers: MPI ranks (the domain decomposition and
+        summation order), threads, the launcher. The timeout is not here: it decides only
+        whether a run finishes, and a run that timed out is redone, never reused."""
+        return {"mpi_ranks": self.ranks_of(engine), "threads": engine.profile.threads,
+                "launcher": list(engine.profile.launcher)}
+
+    # --- prepare: the pure stages ---------------------------------------------------------
+    def prepare(self, spec: RunSpec) -> Prepared | RunOutcome:
+        """Version, native parameters, support, render, key and directory. Returns the
+        finished outcome instead when the run cannot run (unsupported, render failed)."""
         case = get_case(spec.case)
         engine = self.engine(spec.engine)
         base = {"case": spec.case, "variant": spec.variant, "params": spec.params,
@@ -125,47 +303,101 @@ class Runner:
         if not support.ok:
             base.update(status="unsupported", reason=support.reason)
             return self._finish_unrun(case, spec, base)
-
         try:
             bundle = engine.render(spec.scenario)
         except Exception as exc:  # a template that cannot express the scenario: evidence, go on
             base.update(status="error", reason=f"render failed: {type(exc).__name__}: {exc}")
             return self._finish_unrun(case, spec, base, verdict="error")
         timeout = self.timeout_s or engine.profile.timeout_s or DEFAULT_TIMEOUT_S
+        settings = self.key_settings(engine)
         key = run_key(spec.scenario.canonical_json(), bundle.files, engine.name, version,
-                      {"timeout_s": timeout})
-        run_dir = self.out_dir / "runs" / run_dir_name(spec.case, engine.name, spec.variant, key)
-        base["run_dir"] = str(run_dir)
-        done = None if self.force else read_run(run_dir)
-        if done is not None and done.get("status") in ("ok", "unstable"):
-            self.progress(f"reused {run_dir.name}")
-            return RunOutcome(done["record"], done["checks"])
-        if run_dir.exists():
-            self._set_aside(run_dir)
-        run_dir.mkdir(parents=True)
+                      settings)
+        run_dir = self.out_dir / RUNS_DIR / run_dir_name(spec.case, engine.name, spec.variant,
+                                                         key)
+        base.update(run_dir=str(run_dir), key=key, mpi_ranks=settings["mpi_ranks"],
+                    threads=settings["threads"], timeout_s=timeout)
+        return Prepared(spec, bundle, key, run_dir, base, timeout)
 
+    def reusable(self, prep: Prepared) -> RunOutcome | None:
+        """The stored outcome of a finished run with the same key (ok or unstable)."""
+        if self.force:
+            return None
+        done = read_run(prep.run_dir)
+        if done is not None and done.get("status") in REUSABLE_STATUSES \
+                and done.get("key") == prep.key:
+            return RunOutcome(done["record"], done["checks"], reused=True)
+        return None
+
+    # --- execute: spawn, read, check --------------------------------------------------------
+    def execute(self, spec: RunSpec) -> RunOutcome:
+        prep = self.prepare(spec)
+        if isinstance(prep, RunOutcome):
+            return prep
+        return self.execute_prepared(prep)
+
+    def execute_prepared(self, prep: Prepared) -> RunOutcome:
+        """Run one prepared run in its own directory, under the directory's lock (another
+        runner on the same OUT may have finished it meanwhile: then it is reused)."""
+        with claim(prep.run_dir):
+            reused = self.reusable(prep)
+            if reused is not None:
+                return reused
+            if prep.run_dir.exists():
+                self._set_aside(prep.run_dir)
+            prep.run_dir.mkdir(parents=True)
+            return self._run(prep)
+
+    def _run(self, prep: Prepared) -> RunOutcome:
+        spec = prep.spec
+        case = get_case(spec.case)
+        engine = self.engine(spec.engine)
+        record = dict(prep.base)
         started = time.time()
-        record = dict(base)
+        record.update(started=started, host=host(), pid=os.getpid())
+        # a run.json that says "not done" from the first moment: a crash leaves it so
+        self._write_record(prep, dict(record, status="running", reason="started"), [],
+                           done=False)
         try:
-            run_record = engine.run(bundle, run_dir, timeout)
-            record["argv"] = run_record.argv
-            record["exit_code"] = run_record.returncode
-            trajectory = engine.read(run_dir)
-            trajectory.write(run_dir)
-            record["status"] = "ok"
-        except EngineRunError as exc:
-            record.update(status=exc.status, reason=str(exc).splitlines()[0],
-                          argv=exc.argv, exit_code=exc.returncode)
+            here = engine.version()
+        except WorkbenchError as exc:  # on a cluster node the engine may be missing
+            here = None
+            record.update(status="error", reason=f"engine not usable on host {host()}: {exc}")
+        trajectory = None
+        if here is not None and here != prep.base["engine_version"]:
+            record.update(status="error", reason=f"engine version here {here!r} differs "
+                          f"from the planned {prep.base['engine_version']!r} (host {host()})")
+        elif here is not None:
             trajectory = None
-        except KeyboardInterrupt:
-            record.update(status="interrupted", reason="interrupted by the user (Ctrl-C)")
-            record["wall_s"] = time.time() - started
-            self._write_record(run_dir, record, [], done=False)
-            raise
-        except Exception as exc:  # an adapter bug: keep the evidence, carry on
-            record.update(status="error", reason=f"{type(exc).__name__}: {exc}")
-            trajectory = None
-        record["wall_s"] = time.time() - started
+            try:
+                run_record = engine.run(prep.bundle, prep.run_dir, prep.timeout_s)
+                record["argv"] = run_record.argv
+                record["exit_code"] = run_record.returncode
+                trajectory = engine.read(prep.run_dir)
+                trajectory.write(prep.run_dir)
+                record["status"] = "ok"
+            except EngineRunError as exc:
+                # a parse or sanity error after the run keeps the run's argv and exit code
+                record.update(status=exc.status, reason=str(exc).splitlines()[0],
+                              argv=exc.argv or record.get("argv"),
+                              exit_code=(exc.returncode if exc.returncode is not None
+                                         else record.get("exit_code")),
+                              evidence=(exc.stderr_tail
+                                        or output_tail(prep.run_dir))[-4000:])
+                trajectory = None
+            except KeyboardInterrupt:
+                record.update(status="interrupted", reason="interrupted by the user (Ctrl-C)",
+                              ended=time.time())
+                record["wall_s"] = record["ended"] - started
+                self._write_record(prep, record, [], done=False)
+                raise
+            except Exception as exc:  # an adapter bug: keep the evidence, carry on
+                record.update(status="error", reason=f"{type(exc).__name__}: {exc}")
+                trajectory = None
+        record["ended"] = time.time()
+        record["wall_s"] = record["ended"] - started
+        if record["status"] == "interrupted":
+            self._write_record(prep, record, [], done=False)
+            return RunOutcome(_jsonable(record), [])
 
         checks: list[dict[str, Any]] = []
         if trajectory is not None:
@@ -180,11 +412,30 @@ class Runner:
         checks += self._stability_checks(spec, record)
         if record["status"] in ("error", "timeout", "unstable") and not any(
                 c["observable"] == "stability" for c in checks):
-            checks += [self._error_check(spec, obs.name, record)
-                       for obs in case.observables]
+            checks = [self._error_check(spec, obs.name, record) for obs in case.observables]
         record = _jsonable(record)
         checks = _jsonable(checks)
-        self._write_record(run_dir, record, checks, done=True)
+        self._write_record(prep, record, checks, done=True)
+        return RunOutcome(record, checks)
+
+    def record_failure(self, prep: Prepared, status: str, reason: str, evidence: str = "",
+                       *, done: bool = True) -> RunOutcome:
+        """Record a run that failed outside the engine call (a cluster job that died without
+        a result, an interruption before it started) in its own directory."""
+        spec = prep.spec
+        case = get_case(spec.case)
+        record = dict(prep.base, status=status, reason=reason, evidence=evidence[-4000:],
+                      ended=time.time())
+        checks = [] if status == "interrupted" else (
+            self._stability_checks(spec, record)
+            or [self._error_check(spec, obs.name, record) for obs in case.observables])
+        with claim(prep.run_dir):
+            current = read_run(prep.run_dir)
+            if current is not None and current.get("key") == prep.key:
+                return RunOutcome(current["record"], current["checks"])  # it finished after all
+            prep.run_dir.mkdir(parents=True, exist_ok=True)
+            record, checks = _jsonable(record), _jsonable(checks)
+            self._write_record(prep, record, checks, done=done and status != "interrupted")
         return RunOutcome(record, checks)
 
     def _stability_checks(self, spec: RunSpec, record: dict) -> list[dict[str, Any]]:
@@ -220,55 +471,91 @@ class Runner:
                    "reason": record["reason"]} for obs in case.observables]
         return RunOutcome(_jsonable(record), _jsonable(checks))
 
-    def _write_record(self, run_dir: Path, record: dict, checks: list, *, done: bool) -> None:
-        atomic_write_json(run_dir / RUN_FILE, _jsonable({
-            "done": done, "status": record["status"], "record": record, "checks": checks,
-            "host": host(), "python": sys.version.split()[0], "platform": platform.platform(),
+    def _write_record(self, prep: Prepared, record: dict, checks: list, *, done: bool) -> None:
+        atomic_write_json(prep.run_dir / RUN_FILE, _jsonable({
+            "schema_version": STORE_SCHEMA_VERSION, "done": done, "status": record["status"],
+            "key": prep.key, "record": record, "checks": checks, "argv": record.get("argv"),
+            "exit_code": record.get("exit_code"), "started": record.get("started"),
+            "ended": record.get("ended"), "host": host(),
+            "versions": {"engine": record.get("engine_version"),
+                         "workbench": __version__, "python": sys.version.split()[0]},
+            "settings": {"mpi_ranks": record.get("mpi_ranks"),
+                         "threads": record.get("threads"),
+                         "timeout_s": record.get("timeout_s")},
+            "python": sys.version.split()[0], "platform": platform.platform(),
             "workbench_version": __version__, "written": time.time()}))
 
     @staticmethod
     def _set_aside(run_dir: Path) -> None:
         """Keep the evidence of an earlier unfinished or failed attempt of the same run."""
-        attempts = run_dir.parent.parent / "attempts"
+        attempts = run_dir.parent.parent / ATTEMPTS_DIR
         attempts.mkdir(parents=True, exist_ok=True)
         target = attempts / f"{run_dir.name}-{time.strftime('%Y%m%dT%H%M%S')}"
         n = 0
         while target.exists():
             n += 1
-            target = target.with_name(f"{target.name}-{n}")
+            target = target.with_name(f"{run_dir.name}-{time.strftime('%Y%m%dT%H%M%S')}-{n}")
         shutil.move(str(run_dir), str(target))
 
-    # --- a suite -------------------------------------------------------------------------
+    # --- a suite -----------------------------------------------------------------------------
     def run_all(self, specs: Sequence[RunSpec]) -> dict[str, Any]:
+        """Run every spec (each distinct run once), in parallel on the executor; a summary
+        in the order of ``specs``. On Ctrl-C the engines are killed, the running runs marked
+        interrupted, and KeyboardInterrupt propagates with ``self.partial`` set."""
+        from .executors import LocalExecutor
+
+        reset_interrupt()
+        executor = self.executor or LocalExecutor(self.jobs)
         outcomes: list[RunOutcome | None] = [None] * len(specs)
-        n_done, n_failed = 0, 0
-        total = len(specs)
-        with ThreadPoolExecutor(max_workers=self.jobs) as pool:
-            futures: dict[Future, int] = {pool.submit(self.execute, s): i
-                                          for i, s in enumerate(specs)}
-            pending = set(futures)
-            try:
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        i = futures[fut]
-                        outcomes[i] = fut.result()
-                        n_done += 1
-                        status = outcomes[i].record["status"]
-                        if status in ("error", "timeout", "interrupted") or (
-                                status == "unstable" and not specs[i].expect_unstable):
-                            n_failed += 1
-                        self.progress(f"[{n_done}/{total}] {specs[i].case} {specs[i].variant} "
-                                      f"{specs[i].engine}: {status}"
-                                      + (f" ({n_failed} failed so far)" if n_failed else ""))
-            except KeyboardInterrupt:
-                for fut in pending:
-                    fut.cancel()
-                raise
-        summary = {"schema_version": SUMMARY_SCHEMA_VERSION,
-                   "runs": [o.record for o in outcomes if o is not None],
-                   "checks": [c for o in outcomes if o is not None for c in o.checks]}
-        return summary
+        todo: dict[Path, list[int]] = {}
+        preps: dict[Path, Prepared] = {}
+        self.progress.start(len(specs))
+
+        def finish(i: int, outcome: RunOutcome, note: str = "") -> None:
+            outcomes[i] = outcome
+            status = outcome.record["status"]
+            failed = status in FAILED_STATUSES or (
+                status == "unstable" and not specs[i].expect_unstable)
+            self.progress.finished(f"{specs[i].case} {specs[i].variant} {specs[i].engine}",
+                                   status, failed, note)
+
+        for i, spec in enumerate(specs):
+            prep = self.prepare(spec)
+            if isinstance(prep, RunOutcome):
+                finish(i, prep)
+                continue
+            if prep.run_dir in todo:  # the same run asked for twice: one directory, one run
+                todo[prep.run_dir].append(i)
+                continue
+            reused = self.reusable(prep)
+            if reused is not None:
+                finish(i, reused, " (reused)")
+                continue
+            todo[prep.run_dir] = [i]
+            preps[prep.run_dir] = prep
+
+        def on_start(prep: Prepared) -> None:
+            self.progress.started()
+
+        def on_done(prep: Prepared, outcome: RunOutcome) -> None:
+            for i in todo[prep.run_dir]:
+                finish(i, outcome, " (reused)" if outcome.reused else "")
+
+        self.partial = None
+        try:
+            executor.run(self, list(preps.values()), on_start, on_done)
+        except KeyboardInterrupt:
+            self.partial = self._summary(outcomes)
+            raise
+        finally:
+            self.progress.close()
+        return self._summary(outcomes)
+
+    @staticmethod
+    def _summary(outcomes: Sequence[RunOutcome | None]) -> dict[str, Any]:
+        return {"schema_version": SUMMARY_SCHEMA_VERSION,
+                "runs": [o.record for o in outcomes if o is not None],
+                "checks": [c for o in outcomes if o is not None for c in o.checks]}
 
 
 def write_summary(out_dir: Path, summary: dict[str, Any]) -> Path:
@@ -283,7 +570,7 @@ def exit_status(summary: dict[str, Any], specs: Sequence[RunSpec]) -> int:
     expected = {(s.case, s.variant, s.engine) for s in specs if s.expect_unstable}
     for run in summary["runs"]:
         status = run["status"]
-        if status in ("error", "timeout", "interrupted"):
+        if status in FAILED_STATUSES:
             return 3
         if status == "unstable" and (run["case"], run["variant"], run["engine"]) not in expected:
             return 3

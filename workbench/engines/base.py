@@ -15,6 +15,8 @@ import re
 import shutil
 import signal
 import subprocess
+import sys
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -24,7 +26,14 @@ import jinja2
 import numpy as np
 import pandas as pd
 
-from ..errors import EngineRunError, EngineTimeout, EngineUnavailable, ParseError, UnstableRun
+from ..errors import (
+    EngineInterrupted,
+    EngineRunError,
+    EngineTimeout,
+    EngineUnavailable,
+    ParseError,
+    UnstableRun,
+)
 from ..profile import Profile
 from ..scenario import Scenario
 from ..trajectory import Trajectory
@@ -100,41 +109,116 @@ def output_tail(workdir: Path, n_lines: int = 25) -> str:
     return "\n".join(lines)
 
 
+# --- live engine processes ---------------------------------------------------------------
+# Every engine runs in its own process group (session), so neither a terminal's Ctrl-C nor a
+# timeout reaches only part of it. The runner threads wait on these groups; on Ctrl-C the main
+# thread calls ``interrupt_all()``, which marks the interruption and kills every live group, so
+# each waiting thread returns at once and records its run as interrupted.
+_LIVE: dict[int, subprocess.Popen] = {}
+_LIVE_LOCK = threading.Lock()
+_INTERRUPTED = threading.Event()
+
+
+def interrupt_all() -> int:
+    """Kill the process group of every engine still running; returns how many were killed.
+    Runs started after this call are refused (``EngineInterrupted``) until ``reset_interrupt``."""
+    _INTERRUPTED.set()
+    with _LIVE_LOCK:
+        procs = list(_LIVE.values())
+    for proc in procs:
+        _signal_group(proc.pid, signal.SIGKILL)
+    return len(procs)
+
+
+def reset_interrupt() -> None:
+    _INTERRUPTED.clear()
+
+
+def live_process_groups() -> list[int]:
+    with _LIVE_LOCK:
+        return sorted(_LIVE)
+
+
+def _signal_group(pgid: int, sig: int) -> None:
+    try:
+        os.killpg(pgid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the forked child
+    """Linux: the engine gets SIGKILL when the thread that started it dies (the runner killed
+    with kill -9), instead of running on as an orphan and writing into a set-aside directory."""
+    if _PRCTL is not None:
+        _PRCTL(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
+def _load_prctl():
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        import ctypes
+
+        return ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+
+_PRCTL = _load_prctl()
+
+
 def run_command(argv: Sequence[str], workdir: Path, *, env: dict[str, str], timeout_s: float,
                 engine: str) -> RunRecord:
     """Run ``argv`` in ``workdir`` in its own process group; stdin is /dev/null.
 
-    On timeout or Ctrl-C the whole process group is killed (an MPI launcher's children too).
-    Never uses a shell.
+    On timeout or Ctrl-C the whole process group is killed (an MPI launcher's children too);
+    if the runner itself is killed, the engine is killed with it. Never uses a shell.
+    Raises ``EngineTimeout`` after ``timeout_s`` and ``EngineInterrupted`` when the runner was
+    interrupted (``interrupt_all``) before or while the engine ran.
     """
     argv = [str(a) for a in argv]
+    workdir = Path(workdir)
+    evidence = dict(engine=engine, run_dir=workdir, argv=argv)
+    if _INTERRUPTED.is_set():
+        raise EngineInterrupted("not started: the runner was interrupted", **evidence)
     started = time.time()
     with open(workdir / STDOUT_FILE, "wb") as out, open(workdir / STDERR_FILE, "wb") as err:
         try:
             proc = subprocess.Popen(argv, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
-                                    stdout=out, stderr=err, start_new_session=True)
+                                    stdout=out, stderr=err, start_new_session=True,
+                                    preexec_fn=_die_with_parent if _PRCTL else None)
         except OSError as exc:
-            raise EngineRunError(f"could not start the engine: {exc}", engine=engine,
-                                 run_dir=workdir, argv=argv) from exc
+            raise EngineRunError(f"could not start the engine: {exc}", **evidence) from exc
+        with _LIVE_LOCK:
+            _LIVE[proc.pid] = proc
         try:
+            if _INTERRUPTED.is_set():  # interrupted between the check above and the start
+                _signal_group(proc.pid, signal.SIGKILL)
             returncode = proc.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired as exc:
             _kill_group(proc)
             raise EngineTimeout(f"no result after {timeout_s:g} s; process group killed",
-                                engine=engine, run_dir=workdir, argv=argv,
-                                stderr_tail=output_tail(workdir)) from exc
+                                stderr_tail=output_tail(workdir), **evidence) from exc
         except BaseException:
             _kill_group(proc)
             raise
+        finally:
+            # the group may hold children that outlived the leader (a daemonised helper)
+            _signal_group(proc.pid, signal.SIGKILL)
+            with _LIVE_LOCK:
+                _LIVE.pop(proc.pid, None)
+    ended = time.time()
+    if _INTERRUPTED.is_set():
+        raise EngineInterrupted(f"killed by the runner's interruption after "
+                                f"{ended - started:.3g} s",
+                                returncode=returncode, stderr_tail=output_tail(workdir),
+                                **evidence)
     return RunRecord(engine=engine, argv=argv, returncode=returncode, started=started,
-                     ended=time.time(), workdir=workdir)
+                     ended=ended, workdir=workdir)
 
 
 def _kill_group(proc: subprocess.Popen) -> None:
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
+    _signal_group(proc.pid, signal.SIGKILL)
     proc.wait()
 
 

@@ -53,7 +53,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import re
+import shutil
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -441,6 +443,22 @@ class LiggghtsEngine(Engine):
         }
         files.update(scenario_file(scenario))
         return InputBundle(engine=self.name, files=files, entry=ENTRY_FILE)
+
+    @staticmethod
+    def mpi_launcher(n_ranks: int) -> list[str]:
+        """A launcher prefix for ``n_ranks`` MPI ranks: Open MPI's own ``mpirun`` (LIGGGHTS is
+        linked against Open MPI; another ``mpirun`` on PATH, e.g. mpich's in a venv, would
+        start independent single-rank copies). As root Open MPI refuses to start unless told
+        it may (``--allow-run-as-root``, the same as OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM)=1);
+        more ranks than cores need ``--oversubscribe``."""
+        exe = next((found for name in ("mpirun.openmpi", "orterun", "mpirun")
+                    if (found := shutil.which(name))), "mpirun")
+        argv = [exe]
+        if hasattr(os, "geteuid") and os.geteuid() == 0:
+            argv.append("--allow-run-as-root")
+        if int(n_ranks) > (os.cpu_count() or 1):
+            argv.append("--oversubscribe")
+        return argv + ["-np", str(int(n_ranks))]
 
     def command(self, bundle: InputBundle, workdir: Path) -> list[str]:
         exe = self.executable() or self.executable_names[0]
