@@ -45,6 +45,13 @@ def _parser() -> argparse.ArgumentParser:
         help="overlap (m) for the Hertz stiffness in dt_crit (default: 1%% of the smallest radius)",
     )
     parser.add_argument("--skin", type=float, default=None, help="Verlet skin (m)")
+    parser.add_argument(
+        "--kernel",
+        choices=("auto", "numpy", "numba"),
+        default="auto",
+        help="force evaluation: numpy (reference), numba (compiled), auto (numba where it covers "
+        "the model and the run has >= 2e6 sphere-steps; default)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return parser
 
@@ -87,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
             max_overlap_m=args.max_overlap,
             skin_m=args.skin,
             progress=progress,
+            kernel=args.kernel,
         )
     except TimeStepError as error:
         print(f"own_solver: {error}", file=sys.stderr)
@@ -106,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
             "reason": result.reason,
             "n_steps": result.n_steps,
             "wall_s": result.wall_s,
+            "kernel": result.kernel,
             "startup_s": max(time.perf_counter() - started - result.wall_s, 0.0),
         }
     )

@@ -83,7 +83,7 @@ def empty_history() -> ContactHistory:
 
 @dataclass(frozen=True)
 class Evaluation:
-    force: np.ndarray  # (N, 3) contact + bond + capillary force
+    force: np.ndarray  # (N, 3) contact + bond + capillary force (integrated, onset-weighted)
     torque: np.ndarray  # (N, 3)
     history: ContactHistory
     bond_state: BondState | None
@@ -100,6 +100,9 @@ class Evaluation:
     power: dict  # W, dissipated now (integrated by the trapezoidal rule)
     loss: dict  # J, lost in this step
     revealed: float  # J, elastic energy of contacts a breaking bond uncovered
+    # the force at this instant as the tables report it: dashpots without the onset weight
+    # (k δ + c δ̇, as LIGGGHTS, LAMMPS and YADE report it; see normal_forces)
+    reported_force: np.ndarray | None = None  # (N, 3)
 
 
 def sum_per_sphere(index, values, n):
@@ -137,6 +140,7 @@ class Contacts:
     power: dict
     loss: dict
     revealed: float = 0.0
+    reported_force: np.ndarray | None = None  # (N, 3), see Evaluation
 
 
 @dataclass(frozen=True)
@@ -172,6 +176,7 @@ def _no_contacts(n: int, history: ContactHistory) -> Contacts:
     return Contacts(
         force=np.zeros((n, 3)),
         torque=np.zeros((n, 3)),
+        reported_force=np.zeros((n, 3)),
         history=empty_history(),
         i=empty_i,
         partner=empty_i,
@@ -284,15 +289,22 @@ def live_pairs(
 
 
 class NormalForces(NamedTuple):
-    force: np.ndarray  # F_n, repulsive positive, 0 when not touching
+    force: np.ndarray  # F_n, repulsive positive, 0 when not touching (integrated: onset-weighted)
     elastic: np.ndarray  # its elastic part
     energy: np.ndarray
     damping_power: np.ndarray  # (F_n − F_el) δ̇ >= 0
     onset: np.ndarray  # the dashpot weight, reused by the tangential dashpot
+    reported: np.ndarray  # F_n = F_el + c_n δ̇ at this instant (weight 1), for the tables
 
 
 def normal_forces(system: System, pairs: Pairs, dt: float) -> NormalForces:
-    """Hooke or Hertz spring plus dashpot c_n δ̇, clamped at >= 0 unless the contact may pull."""
+    """Hooke or Hertz spring plus dashpot c_n δ̇, clamped at >= 0 unless the contact may pull.
+
+    Two forces come out. ``force`` is what velocity Verlet integrates: its dashpot carries the
+    onset weight of :func:`own_solver.normal.dashpot_onset_weight` on the step next to a surface
+    crossing, so that the impulse of that step is exact. ``reported`` is the physical force at
+    this instant, F_el + c_n δ̇ (weight 1), the value the tables show (LIGGGHTS, LAMMPS and YADE
+    report that one; the weighted one is an impulse per dt, not a force at t)."""
     overlap, touching, rate = pairs.overlap, pairs.touching, pairs.approach_rate
     if system.normal_model == "hooke":
         elastic = hooke_force(system.normal_stiffness, overlap)
@@ -311,8 +323,11 @@ def normal_forces(system: System, pairs: Pairs, dt: float) -> NormalForces:
     force = np.where(
         touching, normal_contact_force(elastic, dashpot, system.tension_at_separation), 0.0
     )
+    reported = np.where(
+        touching, normal_contact_force(elastic, c_n * rate, system.tension_at_separation), 0.0
+    )
     return NormalForces(
-        force, elastic, energy, np.where(touching, (force - elastic) * rate, 0.0), onset
+        force, elastic, energy, np.where(touching, (force - elastic) * rate, 0.0), onset, reported
     )
 
 
@@ -332,6 +347,7 @@ class SpringForces(NamedTuple):
     damping_power: np.ndarray  # sticking dashpot
     sliding_power: np.ndarray  # a sliding contact's dashpot share (friction)
     loss: float  # slip, shrinking and deleted springs, this step
+    reported: np.ndarray  # the force at this instant, dashpot without onset weight (tables)
 
 
 def _carried(history_values, pairs: Pairs, history: ContactHistory):
@@ -351,10 +367,14 @@ def friction_forces(
     k_t,
     onset,
     pressing,
+    reported_pressing,
     deleted,
     dt: float,
 ) -> SpringForces:
-    """Incremental tangential spring + dashpot under the Coulomb cap μ f_n (tangential.py)."""
+    """Incremental tangential spring + dashpot under the Coulomb cap μ f_n (tangential.py).
+
+    ``reported`` is the same trial spring with the dashpot at weight 1 under the cap of the
+    reported normal force (see :func:`normal_forces`); it does not load the spring."""
     previous_k_t = _rows(history.tangential_stiffness, pairs.index, pairs.found)
     carried, rescale_loss = rescale_on_shrinking(
         _carried(history.tangential_force, pairs, history), previous_k_t, k_t
@@ -366,15 +386,20 @@ def friction_forces(
             if system.normal_model == "hooke"
             else hertz_damping_coefficient
         )
-        dashpot = -(law(system.zeta, k_t, pairs.mass) * onset)[:, None] * tangential_pred
+        unweighted = -law(system.zeta, k_t, pairs.mass)[:, None] * tangential_pred
     else:
-        dashpot = np.zeros_like(tangential_pred)
+        unweighted = np.zeros_like(tangential_pred)
+    dashpot = onset[:, None] * unweighted
     increment = tangential_part(pairs.relative_half, pairs.normal) * dt
     force, spring, dashpot, slipping, slip_loss = coulomb_spring(
         carried, k_t, increment, dashpot, system.friction * pressing
     )
+    reported, _, _, _, _ = coulomb_spring(
+        carried, k_t, increment, unweighted, system.friction * reported_pressing
+    )
     keep = pairs.touching[:, None]
     force, spring = np.where(keep, force, 0.0), np.where(keep, spring, 0.0)
+    reported = np.where(keep, reported, 0.0)
     # what the dashpot's share of a sliding contact's force dissipates is friction, not damping
     dashpot_power = np.where(pairs.touching, -dot(dashpot, tangential_pred), 0.0)
     loss = np.where(pairs.touching, slip_loss + rescale_loss, 0.0).sum()
@@ -385,6 +410,7 @@ def friction_forces(
         np.where(slipping, 0.0, dashpot_power),
         np.where(slipping, dashpot_power, 0.0),
         float(loss + history.tangential_energy[deleted].sum()),
+        reported,
     )
 
 
@@ -417,6 +443,7 @@ def rolling_moments(
         zero,
         zero,
         float(loss + history.rolling_energy[deleted].sum()),
+        moment,
     )
 
 
@@ -457,6 +484,7 @@ def contact_forces(
         np.zeros(count),
         np.zeros(count),
         0.0,
+        np.zeros((count, 3)),
     )
     friction, rolling = none, none
     k_t = np.zeros(count)
@@ -467,7 +495,15 @@ def contact_forces(
         k_t = tangential_stiffness(system, pairs)
     if system.friction > 0.0:
         friction = friction_forces(
-            system, pairs, history, k_t, normal.onset, pressing, ~continued, dt
+            system,
+            pairs,
+            history,
+            k_t,
+            normal.onset,
+            pressing,
+            np.maximum(normal.reported, 0.0),
+            ~continued,
+            dt,
         )
     if system.rolling_friction > 0.0:
         rolling = rolling_moments(system, pairs, history, k_t, pressing, ~continued, dt)
@@ -484,6 +520,10 @@ def contact_forces(
     i, partner = pairs.i, pairs.partner[on_sphere]
     force = sum_per_sphere(partner, force_on_p[on_sphere], n) - sum_per_sphere(i, force_on_p, n)
     torque = sum_per_sphere(i, torque_on_i, n) + sum_per_sphere(partner, torque_on_p[on_sphere], n)
+    reported_on_p = (normal.reported - capillary)[:, None] * unit + friction.reported
+    reported_force = sum_per_sphere(partner, reported_on_p[on_sphere], n) - sum_per_sphere(
+        i, reported_on_p, n
+    )
 
     revealed = 0.0
     if system.bonds is not None:
@@ -515,8 +555,8 @@ def contact_forces(
         i=i,
         partner=pairs.partner,
         overlap=-pairs.gap,
-        normal_force=normal.force - capillary,
-        tangential_force=norm(friction.force),
+        normal_force=normal.reported - capillary,
+        tangential_force=norm(friction.reported),
         capillary_force=-capillary,
         elastic={
             "normal": float(normal.energy.sum()),
@@ -530,6 +570,7 @@ def contact_forces(
         },
         loss={"friction": friction.loss, "rolling": rolling.loss, "capillary": capillary_loss},
         revealed=revealed,
+        reported_force=reported_force,
     )
 
 
@@ -549,7 +590,7 @@ def evaluate(
     n = system.n_spheres
     velocities = (velocity_half, spin_half, velocity_pred, spin_pred)
     contacts = contact_forces(system, position, velocities, neighbours, history, bond_state, dt)
-    force, torque = contacts.force, contacts.torque
+    force, torque, reported = contacts.force, contacts.torque, contacts.reported_force
     new_bond_state, bonds_now = bond_state, None
     bond_energy = breakage_loss = 0.0
     if system.bonds is not None:
@@ -557,11 +598,9 @@ def evaluate(
             system.bonds, bond_state, position, velocity_half, spin_half, dt
         )
         bi, bj = system.bonds.i, system.bonds.j
-        force = (
-            force
-            + sum_per_sphere(bj, bonds_now.force_on_j, n)
-            - sum_per_sphere(bi, bonds_now.force_on_j, n)
-        )
+        on_j = sum_per_sphere(bj, bonds_now.force_on_j, n)
+        on_i = sum_per_sphere(bi, bonds_now.force_on_j, n)
+        force, reported = force + on_j - on_i, reported + on_j - on_i
         torque = (
             torque
             + sum_per_sphere(bi, bonds_now.torque_on_i, n)
@@ -584,4 +623,5 @@ def evaluate(
         power=contacts.power,
         loss={**contacts.loss, "bond_breakage": breakage_loss - contacts.revealed},
         revealed=contacts.revealed,
+        reported_force=reported,
     )

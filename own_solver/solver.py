@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from . import fast
 from .bonds import initial_bond_state
 from .energy import (
     DISSIPATED_TERMS,
@@ -35,7 +36,8 @@ from .integrator import (
     predicted_velocity,
     viscous_damping,
 )
-from .interactions import Evaluation, empty_history, evaluate
+from .interactions import Evaluation, empty_history
+from .interactions import evaluate as evaluate_reference
 from .loads import load_forces
 from .neighbours import build_neighbour_list, needs_rebuild
 from .system import System, build_system
@@ -85,6 +87,11 @@ ENERGY_COLUMNS = (
     + tuple(f"dissipated_{name}_J" for name in DISSIPATED_TERMS)
 )
 GROWTH_FACTOR = 10.0
+KERNELS = ("auto", "numpy", "numba")
+#: kernel="auto" takes the compiled path from this much work on (spheres x steps): loading numba
+#: and the cached kernels costs ~0.5-1 s per process, which the compiled loop (~0.75 µs less per
+#: particle-step) wins back from about 1.3e6 particle-steps; below, the numpy reference runs.
+AUTO_NUMBA_MIN_PARTICLE_STEPS = 2_000_000
 
 
 @dataclass
@@ -104,6 +111,7 @@ class Result:
     status: str = "ok"
     reason: str = ""
     wall_s: float = 0.0
+    kernel: str = "numpy"  # the force evaluation that ran: "numpy" (reference) or "numba"
 
 
 class _Recorder:
@@ -117,7 +125,9 @@ class _Recorder:
         s = self.system
         n = s.n_spheres
         self.particles.append(
-            np.column_stack([np.full(n, t), s.ids, position, velocity, spin, evaluation.force])
+            np.column_stack(
+                [np.full(n, t), s.ids, position, velocity, spin, evaluation.reported_force]
+            )
         )
         partner = evaluation.contact_partner
         partner_id = np.where(partner < n, s.ids[np.minimum(partner, n - 1)], -(partner - n + 1))
@@ -233,6 +243,28 @@ def _check_run_arguments(dt_s, duration_s, output_every, skin_m):
         raise ModelError("skin_m", skin_m, "must be None or finite and > 0")
 
 
+def choose_kernel(kernel: str, system: System, n_steps: int) -> str:
+    """The force evaluation a run uses: ``"numpy"`` (interactions.evaluate, the reference, every
+    scenario) or ``"numba"`` (fast.evaluate: no bonds, no liquid bridges). ``"auto"`` takes numba
+    when it is installed, covers the scenario and the run has at least
+    ``AUTO_NUMBA_MIN_PARTICLE_STEPS`` sphere-steps; asking for ``"numba"`` where it cannot run
+    is an error."""
+    if kernel not in KERNELS:
+        raise ModelError("kernel", kernel, f"must be one of {KERNELS}")
+    if kernel == "numpy":
+        return "numpy"
+    reason = fast.covers(system)
+    if kernel == "numba":
+        if not fast.available():
+            raise ModelError("kernel", kernel, "needs numba (pip install numba)")
+        if reason:
+            raise ModelError("kernel", kernel, f"not available for this model: {reason}")
+        return "numba"
+    work = system.n_spheres * n_steps
+    use = not reason and work >= AUTO_NUMBA_MIN_PARTICLE_STEPS and fast.available()
+    return "numba" if use else "numpy"
+
+
 def run(
     model,
     dt_s: float,
@@ -242,11 +274,15 @@ def run(
     max_overlap_m: float | None = None,
     skin_m: float | None = None,
     progress=None,
+    kernel: str = "auto",
 ) -> Result:
     """Integrate ``model`` for ``duration_s`` with step ``dt_s``; output at t = 0, every
     ``output_every`` steps and at the end. ``max_overlap_m`` is passed to
     :func:`critical_time_step`; ``skin_m`` is the Verlet skin (default 0.2 × the mean radius);
-    ``progress(step, n_steps, t_s)`` is called about a hundred times if given."""
+    ``progress(step, n_steps, t_s)`` is called about a hundred times if given. ``kernel``
+    chooses the force evaluation (:func:`choose_kernel`): ``"numpy"`` the readable reference,
+    ``"numba"`` the compiled loop (the same forces to round-off), ``"auto"`` numba where it
+    covers the scenario and the run is long enough to repay loading it."""
     _check_run_arguments(dt_s, duration_s, output_every, skin_m)
     dt = float(dt_s)
     estimate = critical_time_step(model, max_overlap_m)
@@ -254,6 +290,8 @@ def run(
         raise TimeStepError(dt, estimate.dt_crit_s)
     system = build_system(model)
     n_steps = int(math.ceil(float(duration_s) / dt - 1e-9)) if duration_s > 0 else 0
+    kernel = choose_kernel(kernel, system, n_steps)
+    evaluate = fast.evaluate if kernel == "numba" else evaluate_reference
     skin = 0.2 * float(np.mean(system.radius)) if skin_m is None else float(skin_m)
     reach = system.rupture_distance
 
@@ -357,16 +395,41 @@ def run(
             "unstable",
             reason,
             time.perf_counter() - started,
+            kernel,
         )
         raise InstabilityError(reason, t, result)
 
+    fused = fast.fused_integrator() if kernel == "numba" else None
+    if fused is not None:
+        # the compiled path also runs the integrator's element-wise steps as two in-place
+        # passes (the same arithmetic as integrator.py; buffers reused from step to step)
+        v_half, w_half, v_pred, w_pred = (np.empty_like(velocity) for _ in range(4))
+        kick_drift, accelerate_kick = fused
+        # load (or compile) both now, on copies, so that wall_s is stepping time only
+        kick_drift(
+            position.copy(), velocity, spin, acc, ang, dt, neighbours.reference_position,
+            *(np.empty_like(velocity) for _ in range(4)),
+        )  # fmt: skip
+        accelerate_kick(
+            force, torque, system.inertial_mass, system.inertial_inertia, system.fixed,
+            velocity, spin, dt, acc.copy(), ang.copy(), velocity.copy(), spin.copy(),
+        )  # fmt: skip
     started = time.perf_counter()
     for step in range(1, n_steps + 1):
         t = step * dt
-        v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
-        position = drift(position, v_half, dt)
-        v_pred, w_pred = predicted_velocity(v_half, acc, dt), predicted_velocity(w_half, ang, dt)
-        if needs_rebuild(position, neighbours):
+        if fused is not None:
+            moved = kick_drift(
+                position, velocity, spin, acc, ang, dt, neighbours.reference_position,
+                v_half, w_half, v_pred, w_pred,
+            )  # fmt: skip
+            rebuild = moved > (0.5 * neighbours.skin_m) ** 2
+        else:
+            v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
+            position = drift(position, v_half, dt)
+            v_pred = predicted_velocity(v_half, acc, dt)
+            w_pred = predicted_velocity(w_half, ang, dt)
+            rebuild = needs_rebuild(position, neighbours)
+        if rebuild:
             neighbours = build_neighbour_list(
                 position, system.radius, system.wall_point, system.wall_normal, reach, skin
             )
@@ -383,9 +446,15 @@ def run(
             dt,
         )
         force, torque, damp_f, damp_t, applied = total(evaluation, t, v_pred, w_pred)
-        acc = acceleration(force, system.inertial_mass, system.fixed)
-        ang = acceleration(torque, system.inertial_inertia, system.fixed)
-        velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)
+        if fused is not None:
+            accelerate_kick(
+                force, torque, system.inertial_mass, system.inertial_inertia, system.fixed,
+                v_half, w_half, dt, acc, ang, velocity, spin,
+            )  # fmt: skip
+        else:
+            acc = acceleration(force, system.inertial_mass, system.fixed)
+            ang = acceleration(torque, system.inertial_inertia, system.fixed)
+            velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)
 
         if not math.isfinite(float(position.sum() + velocity.sum() + spin.sum())):
             stop("non-finite position or velocity", t_sound)
@@ -426,4 +495,4 @@ def run(
             progress(step, n_steps, t)
     wall = time.perf_counter() - started
     particles, contacts, bonds, energy = recorder.tables()
-    return Result(particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall)
+    return Result(particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall, kernel)

@@ -24,7 +24,11 @@ EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_RUN = 0, 1, 2, 3
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse exits with 2 on bad usage already; keep its message but name the command."""
+    """Bad usage is bad input like any other: the same message shape and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        sys.stderr.write(self.format_usage())
+        raise InputError("command line", message, f"the usage above (see {self.prog} --help)")
 
 
 def parse_assignment(text: str, option: str = "--set") -> tuple[str, str]:
@@ -394,8 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(argv)
         return args.func(args)
     except InputError as exc:
         print(f"workbench: bad input: {exc}", file=sys.stderr)

@@ -205,7 +205,8 @@ def test_ranges_read_as_intervals_or_alternatives():
     by = {p.name: p for p in IMPACT.parameters}
     assert by["restitution"].range == "(0, 1]"
     assert by["poisson_ratio"].range == "(-1, 0.5)"
-    assert by["friction"].range == "[0, inf)"
+    assert by["friction"].range == "[0, 100)"
+    assert by["radius_m"].range == "(0, 100)"
     assert by["wall_youngs_modulus_Pa"].range == "(0, inf]"
     assert by["normal_model"].range == "hertz|hooke"
     assert by["force_dt"].range == "true|false"

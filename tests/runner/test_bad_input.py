@@ -17,7 +17,7 @@ BAD_RUNS = [
     ("restitution-above-one", [CASE, "--set", "restitution=1.5"],
      ["restitution", "'1.5'", "(0, 1]"]),
     ("restitution-negative", [CASE, "--set", "restitution=-0.2"], ["restitution", "(0, 1]"]),
-    ("radius-negative", [CASE, "--set", "radius_m=-0.01"], ["radius_m", "'-0.01'", "(0, inf)"]),
+    ("radius-negative", [CASE, "--set", "radius_m=-0.01"], ["radius_m", "'-0.01'", "(0, 100)"]),
     ("radius-nan", [CASE, "--set", "radius_m=nan"], ["radius_m", "'nan'"]),
     ("radius-not-a-number", [CASE, "--set", "radius_m=big"], ["radius_m", "'big'"]),
     ("poisson-at-half", [CASE, "--set", "poisson_ratio=0.5"], ["poisson_ratio", "'0.5'", "0.5)"]),

@@ -158,6 +158,13 @@ class Observable:
         return {"name": self.name, "unit": self.unit, "meaning": self.meaning}
 
 
+#: Upper bounds of the physical parameters: far beyond any DEM material or geometry (diamond
+#: has E = 1.2e12 Pa, osmium rho = 22 600 kg/m3), and small enough that no derived quantity
+#: (a mass R^3 rho, a Hertz contact time) overflows a float.
+PHYSICAL = {"length": 100.0, "density": 1e5, "modulus": 1e13, "stiffness": 1e15,
+            "friction": 100.0, "acceleration": 1e5, "speed": 1e4, "force": 1e12}
+
+
 def _p(name, default, unit, meaning, **kw) -> Parameter:
     return Parameter(name, default, unit, meaning, **kw)
 
@@ -165,9 +172,11 @@ def _p(name, default, unit, meaning, **kw) -> Parameter:
 def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
     """The parameters common to all cases (DESIGN.md), with the case's defaults."""
     base = (
-        _p("radius_m", 0.01, "m", "sphere radius", low=0.0, low_open=True),
-        _p("density_kg_m3", 2500.0, "kg/m3", "sphere density", low=0.0, low_open=True),
-        _p("youngs_modulus_Pa", 7e10, "Pa", "sphere Young's modulus", low=0.0, low_open=True),
+        _p("radius_m", 0.01, "m", "sphere radius", low=0.0, low_open=True, high=PHYSICAL["length"]),
+        _p("density_kg_m3", 2500.0, "kg/m3", "sphere density", low=0.0, low_open=True,
+           high=PHYSICAL["density"]),
+        _p("youngs_modulus_Pa", 7e10, "Pa", "sphere Young's modulus", low=0.0, low_open=True,
+           high=PHYSICAL["modulus"]),
         _p("poisson_ratio", 0.25, "1", "sphere Poisson's ratio", low=-1.0, high=0.5,
            low_open=True, high_open=True),
         _p("wall_youngs_modulus_Pa", math.inf, "Pa",
@@ -178,14 +187,15 @@ def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
         _p("normal_model", "hertz", "", "normal contact law: Hertz or linear (Hooke) spring",
            kind="choice", choices=("hertz", "hooke")),
         _p("normal_stiffness_N_m", None, "N/m", "linear normal stiffness k_n (hooke only; "
-           "required there)", low=0.0, low_open=True, optional=True),
+           "required there)", low=0.0, low_open=True, high=PHYSICAL["stiffness"], optional=True),
         _p("restitution", 1.0, "1", "coefficient of restitution e the damping is derived from",
            low=0.0, high=1.0, low_open=True, high_open=False),
-        _p("friction", 0.0, "1", "Coulomb friction coefficient mu", low=0.0),
+        _p("friction", 0.0, "1", "Coulomb friction coefficient mu", low=0.0,
+           high=PHYSICAL["friction"]),
         _p("rolling_friction", 0.0, "1", "rolling friction coefficient mu_r (torque "
-           "mu_r R* F_n)", low=0.0),
+           "mu_r R* F_n)", low=0.0, high=PHYSICAL["friction"]),
         _p("gravity_m_s2", 0.0, "m/s2", "magnitude of gravity (direction set by the case)",
-           low=0.0, high_open=True),
+           low=0.0, high=PHYSICAL["acceleration"]),
         _p("tension_at_separation", False, "", "let the damping force pull at the end of "
            "contact (false: the normal force is clamped at zero)", kind="bool"),
         _p("damping_law", "clamp_corrected", "", "how the damping follows from e: standard "
@@ -246,13 +256,15 @@ class Case:
         return f"<case {self.name}>"
 
     # --- parameters ----------------------------------------------------------------------
-    def parameter(self, name: str) -> Parameter:
+    def parameter(self, name: str, value: Any = None) -> Parameter:
+        """The parameter called ``name``; an unknown name (given with ``value``) lists the
+        known ones with a did-you-mean."""
         try:
             return self._by_name[name]
         except KeyError:
             close = difflib.get_close_matches(name, list(self._by_name), n=3)
             hint = f"did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
-            raise InputError(name, None, f"a parameter of case {self.name}: "
+            raise InputError(name, value, f"a parameter of case {self.name}: "
                              + ", ".join(self._by_name), hint) from None
 
     @property
@@ -264,7 +276,7 @@ class Case:
         from ``--set P=V`` or typed values), validated one by one and in combination."""
         params = self.defaults
         for key, raw in (overrides or {}).items():
-            params[key] = self.parameter(key).parse(raw)
+            params[key] = self.parameter(key, raw).parse(raw)
         self._validate_common(params)
         self.validate(params)
         return params

@@ -36,6 +36,7 @@ from ..scenario import Bond, BondMaterial, Load, Scenario, Sphere
 from ..trajectory import Trajectory
 from . import theory as th
 from .base import (
+    PHYSICAL,
     Case,
     Observable,
     Parameter,
@@ -87,23 +88,26 @@ class BondedBeamBreak(Case):
         Parameter("n_spheres", 10, "1", "number of spheres in the chain (n_spheres − 1 bonds)",
                   kind="int", low=2, high=200, high_open=False),
         Parameter("bond_youngs_modulus_Pa", 1e9, "Pa", "Young's modulus of the bond beam "
-                  "(k_n = E_b/L_b per area)", low=0.0, low_open=True),
+                  "(k_n = E_b/L_b per area)", low=0.0, low_open=True,
+                  high=PHYSICAL["modulus"]),
         Parameter("bond_poisson_ratio", 0.25, "1", "Poisson's ratio of the bond beam "
                   "(k_s = G_b/L_b per area)", low=-1.0, high=0.5, low_open=True),
         Parameter("bond_tensile_strength_Pa", 1e6, "Pa", "tensile strength sigma_c: break when "
-                  "F_n/A + |M_b| R/I >= sigma_c", low=0.0, low_open=True),
+                  "F_n/A + |M_b| R/I >= sigma_c", low=0.0, low_open=True,
+                  high=PHYSICAL["modulus"]),
         Parameter("bond_shear_strength_Pa", 1e6, "Pa", "shear strength tau_c: break when "
-                  "|F_s|/A + |M_t| R/J >= tau_c", low=0.0, low_open=True),
+                  "|F_s|/A + |M_t| R/J >= tau_c", low=0.0, low_open=True,
+                  high=PHYSICAL["modulus"]),
         Parameter("bond_radius_ratio", 1.0, "1", "bond radius over sphere radius", low=0.0,
                   high=1.0, low_open=True, high_open=False),
         Parameter("load_mode", "cantilever", "", "cantilever: transverse tip force; tension: "
                   "tip force along the chain", kind="choice", choices=("cantilever", "tension")),
         Parameter("tip_load_N", None, "N", "force held while the deflection is measured (auto: "
                   "half the predicted first-break load)", low=0.0, low_open=True,
-                  optional=True),
+                  high=PHYSICAL["force"], optional=True),
         Parameter("load_rate_N_s", None, "N/s", "rate of both load ramps (auto: quasi-static, "
                   "from the chain's first natural frequency)", low=0.0, low_open=True,
-                  optional=True),
+                  high=PHYSICAL["force"], optional=True),
         Parameter("global_damping", 0.7, "1", "Cundall local damping coefficient of the "
                   "spheres", low=0.0, high=1.0, high_open=True),
     )

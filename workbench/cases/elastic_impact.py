@@ -25,6 +25,7 @@ from comparisons import observables as obs
 from ..scenario import Scenario, Sphere, Wall
 from ..trajectory import Trajectory
 from .base import (
+    PHYSICAL,
     Case,
     Observable,
     Parameter,
@@ -57,7 +58,7 @@ class ElasticImpact(Case):
                   "wall at velocity_m_s", kind="choice",
                   choices=("sphere_sphere", "sphere_wall")),
         Parameter("velocity_m_s", 10.0, "m/s", "approach speed of each sphere", low=0.0,
-                  low_open=True),
+                  low_open=True, high=PHYSICAL["speed"]),
     )
     observables = (
         Observable("contact_time_s", "s", "time between the interpolated zero crossings of "

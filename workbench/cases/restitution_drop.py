@@ -28,6 +28,7 @@ from ..errors import InputError
 from ..scenario import Scenario, Sphere, Wall
 from ..trajectory import Trajectory
 from .base import (
+    PHYSICAL,
     Case,
     Observable,
     Parameter,
@@ -54,8 +55,9 @@ class RestitutionDrop(Case):
                        "friction": 0.0, "gravity_m_s2": 9.81}
     own_parameters = (
         Parameter("drop_height_m", 1e-4, "m", "gap between sphere and wall at release",
-                  low=0.0),
-        Parameter("velocity_m_s", 3.9, "m/s", "initial downward speed", low=0.0),
+                  low=0.0, high=PHYSICAL["length"]),
+        Parameter("velocity_m_s", 3.9, "m/s", "initial downward speed", low=0.0,
+                  high=PHYSICAL["speed"]),
     )
     observables = (
         Observable("restitution_measured", "1", "first impact: normal speed at the "

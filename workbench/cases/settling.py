@@ -78,6 +78,7 @@ from ..trajectory import Trajectory
 from . import theory as th
 from .base import (
     MAX_DEFAULT_DT_FRACTION,
+    PHYSICAL,
     Case,
     Observable,
     Parameter,
@@ -143,7 +144,8 @@ class Settling(Case):
                   "n lattice with n^3 >= N from the bottom layer up", kind="int", low=1,
                   high=MAX_PARTICLES, high_open=False),
         Parameter("lattice_spacing_m", 0.0022, "m", "centre spacing of the initial cubic "
-                  "lattice (> 2 radius_m); the box is n spacings wide", low=0.0, low_open=True),
+                  "lattice (> 2 radius_m); the box is n spacings wide", low=0.0, low_open=True,
+                  high=PHYSICAL["length"]),
         Parameter("jitter", 0.9, "1", "each initial coordinate is jittered uniformly by "
                   "+-jitter (spacing - 2 radius)/2", low=0.0, high=1.0, high_open=True),
         Parameter("seed", 1, "1", "seed of the jitter (numpy default_rng)", kind="int", low=0,

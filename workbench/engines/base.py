@@ -368,6 +368,16 @@ class Engine:
         if n_out.nunique() != 1:
             raise UnstableRun("spheres have different numbers of output rows "
                               "(atoms lost mid-run)", **evidence)
+        # A sphere whose rows stop before the end was lost mid-run (also when it is the only
+        # one): every engine writes a row at least every output_every steps up to the end.
+        last = traj.particles.groupby("id")["t_s"].max()
+        t_end = (scenario.n_steps - scenario.output_every) * scenario.dt_s
+        short = last[last < t_end * (1.0 - 1e-9) - 1e-300]
+        if len(short):
+            raise UnstableRun(f"output of sphere(s) {list(short.index[:10])} stops at "
+                              f"t = {short.min():.6g} s, before the end of the run "
+                              f"({scenario.n_steps * scenario.dt_s:.6g} s): atoms lost",
+                              **evidence)
         growth = energy_growth(traj, scenario)
         if growth:
             raise UnstableRun(growth, **evidence)

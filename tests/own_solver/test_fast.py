@@ -1,0 +1,211 @@
+"""The compiled kernel (own_solver.fast, numba) against the numpy reference
+(own_solver.interactions.evaluate): the same forces and torques for the same state, the same
+history carried across neighbour-list rebuilds, and the same settled bed."""
+
+import math
+
+import numpy as np
+import pytest
+from own_solver_helpers import RIGID
+
+import own_solver as dem
+from own_solver import fast
+from own_solver.interactions import empty_history
+from own_solver.interactions import evaluate as evaluate_reference
+from own_solver.neighbours import build_neighbour_list
+from own_solver.system import build_system
+
+pytestmark = pytest.mark.skipif(not fast.available(), reason="numba is not installed")
+
+RADIUS, DENSITY = 1e-3, 2500.0
+MATERIAL = dem.Material(youngs_modulus_Pa=1e7, poisson_ratio=0.3)
+WALL = dem.Material(youngs_modulus_Pa=5e7, poisson_ratio=0.25)
+LAWS = {
+    "hertz clamped": dict(normal_model="hertz"),
+    "hertz tension": dict(normal_model="hertz", tension_at_separation=True, damping_law="standard"),
+    "hooke clamped": dict(normal_model="hooke", normal_stiffness_N_m=2e3),
+    "hooke tension, given k_t": dict(
+        normal_model="hooke",
+        normal_stiffness_N_m=2e3,
+        tangential_stiffness_N_m=1.5e3,
+        tension_at_separation=True,
+        damping_law="standard",
+    ),
+    "hertz, no tangential dashpot": dict(normal_model="hertz", tangential_damping=False),
+}
+
+
+def dense_packing(seed, law, count=150):
+    """Random spheres in a box 5 R wide, squeezed so that many overlap, with random velocities
+    and spins; one fixed sphere; a rigid floor and a compliant tilted side wall."""
+    rng = np.random.default_rng(seed)
+    position = rng.uniform(
+        [RADIUS, RADIUS, RADIUS], [11 * RADIUS, 11 * RADIUS, 6 * RADIUS], (count, 3)
+    )
+    velocity = rng.normal(0.0, 0.05, (count, 3))
+    spin = rng.normal(0.0, 50.0, (count, 3))
+    fixed = np.zeros(count, dtype=bool)
+    fixed[7] = True
+    velocity[7] = spin[7] = 0.0
+    radius = RADIUS * rng.uniform(0.8, 1.2, count)
+    position[:, 2] = np.maximum(position[:, 2], 0.85 * radius)  # some press into the floor
+    model = dem.Model(
+        spheres=dem.Spheres(
+            position_m=position,
+            velocity_m_s=velocity,
+            angular_velocity_rad_s=spin,
+            radius_m=radius,
+            density_kg_m3=DENSITY,
+            fixed=fixed,
+        ),
+        materials=(MATERIAL, RIGID, WALL),
+        walls=(
+            dem.Wall(point_m=(0, 0, 0), normal=(0, 0, 1), material=1),
+            dem.Wall(point_m=(-0.1 * RADIUS, 0, 0), normal=(1, 0.2, 0.1), material=2),
+        ),
+        contact=dem.ContactLaw(restitution=0.4, friction=0.5, rolling_friction=0.1, **law),
+    )
+    return model
+
+
+def relative_difference(a, b):
+    scale = np.max(np.abs(b))
+    assert scale > 0
+    return float(np.max(np.abs(a - b)) / scale)
+
+
+@pytest.mark.parametrize("law", list(LAWS))
+def test_numba_and_numpy_give_the_same_forces_and_torques_for_the_same_state(law, measured):
+    model = dense_packing(3, LAWS[law])
+    system = build_system(model)
+    s = model.spheres
+    position, velocity, spin = (
+        s.position_m.copy(),
+        s.velocity_m_s.copy(),
+        s.angular_velocity_rad_s.copy(),
+    )
+    rng = np.random.default_rng(11)
+    dt = 2e-6
+    history = {"numpy": empty_history(), "numba": empty_history()}
+    worst = 0.0
+    touching_steps = 0
+    neighbours = None
+    for step in range(12):
+        if step % 4 == 0:  # a rebuild every 4 steps: the fast history is carried by key
+            neighbours = build_neighbour_list(
+                position, system.radius, system.wall_point, system.wall_normal, 0.0, 0.3 * RADIUS
+            )
+        v_pred = velocity + rng.normal(0.0, 0.01, velocity.shape) * ~s.fixed[:, None]
+        w_pred = spin + rng.normal(0.0, 5.0, spin.shape) * ~s.fixed[:, None]
+        args = (system, position, velocity, spin, v_pred, w_pred, neighbours)
+        ref = evaluate_reference(*args, history["numpy"], None, dt)
+        got = fast.evaluate(*args, history["numba"], None, dt)
+        history = {"numpy": ref.history, "numba": got.history}
+        for name in ("force", "torque", "reported_force"):
+            difference = relative_difference(getattr(got, name), getattr(ref, name))
+            worst = max(worst, difference)
+            assert difference <= 1e-12, (step, name, difference)
+        # the contacts table and the ledger terms as well
+        assert np.array_equal(got.contact_i, ref.contact_i)
+        assert np.array_equal(got.contact_partner, ref.contact_partner)
+        for name in ("overlap", "normal_force", "tangential_force"):
+            assert relative_difference(getattr(got, name), getattr(ref, name)) <= 1e-12, name
+        for group in ("elastic", "power", "loss"):
+            for key, value in getattr(ref, group).items():
+                assert getattr(got, group)[key] == pytest.approx(value, rel=1e-11, abs=1e-300), (
+                    group,
+                    key,
+                )
+        touching_steps += ref.contact_i.size > 0
+        position = position + dt * velocity * ~s.fixed[:, None] * 50  # contacts change
+    assert touching_steps == 12
+    assert ref.elastic["tangential"] > 0 and ref.elastic["rolling"] > 0  # springs loaded
+    assert ref.loss["friction"] > 0  # some slide
+    measured(f"max relative difference numba vs numpy ({law})", worst, 0.0)
+
+
+def settling_model(count=343, seed=2):
+    side = round(count ** (1 / 3))
+    rng = np.random.default_rng(seed)
+    grid = np.stack(np.meshgrid(*[np.arange(side)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    spacing = 2.2e-3
+    position = (grid + 0.5) * spacing + rng.uniform(-0.09e-3, 0.09e-3, grid.shape)
+    width = side * spacing
+    walls = tuple(
+        dem.Wall(point_m=point, normal=normal, material=1)
+        for point, normal in (
+            ((0, 0, 0), (0, 0, 1)),
+            ((0, 0, 0), (1, 0, 0)),
+            ((width, 0, 0), (-1, 0, 0)),
+            ((0, 0, 0), (0, 1, 0)),
+            ((0, width, 0), (0, -1, 0)),
+        )
+    )
+    return dem.Model(
+        spheres=dem.Spheres(position_m=position, radius_m=RADIUS, density_kg_m3=DENSITY),
+        materials=(MATERIAL, RIGID),
+        walls=walls,
+        contact=dem.ContactLaw(
+            normal_model="hertz", restitution=0.5, friction=0.5, rolling_friction=0.05
+        ),
+    )
+
+
+@pytest.mark.slow
+def test_a_settling_bed_comes_out_the_same_with_both_kernels(measured):
+    model = settling_model()
+    runs = {
+        kernel: dem.run(model, 1e-5, 0.06, output_every=1000, skin_m=5e-4, kernel=kernel)
+        for kernel in ("numpy", "numba")
+    }
+    assert runs["numba"].kernel == "numba" and runs["numpy"].kernel == "numpy"
+    last = {k: r.particles[r.particles.t_s == r.particles.t_s.max()] for k, r in runs.items()}
+    for column in ("z_m",):
+        a, b = (last[k][column].to_numpy() for k in ("numba", "numpy"))
+        measured("mean height numba / numpy", a.mean() / b.mean(), 1.0)
+        assert a.mean() == pytest.approx(b.mean(), rel=5e-3)
+    contacts = {k: (r.contacts.t_s == r.contacts.t_s.max()).sum() for k, r in runs.items()}
+    assert contacts["numba"] == pytest.approx(contacts["numpy"], rel=0.05)
+    energy = {k: r.energy.iloc[-1] for k, r in runs.items()}
+    for column in ("potential_J", "dissipated_J"):
+        assert energy["numba"][column] == pytest.approx(energy["numpy"][column], rel=1e-2)
+    # the ledger closes on the fast path as on the reference (the same balance error)
+    released = energy["numpy"].potential_J - runs["numpy"].energy.potential_J.iloc[0]
+    error = {k: e.balance_error_J for k, e in energy.items()}
+    assert abs(error["numba"] - error["numpy"]) < 1e-3 * abs(released)
+
+
+def test_fast_kernel_reruns_are_bit_identical():
+    model = settling_model(count=216)
+    a, b = (dem.run(model, 1e-5, 0.01, output_every=250, kernel="numba") for _ in range(2))
+    assert a.particles.equals(b.particles) and a.contacts.equals(b.contacts)
+    assert a.energy.equals(b.energy)
+
+
+def test_kernel_choice_is_explicit():
+    model = settling_model(count=216)
+    system = build_system(model)
+    assert dem.solver.choose_kernel("auto", system, 10_000) == "numba"
+    assert dem.solver.choose_kernel("numpy", system, 10_000) == "numpy"
+    with pytest.raises(dem.ModelError, match="kernel"):
+        dem.solver.choose_kernel("fortran", system, 10_000)
+    # a short run is not worth loading numba: below AUTO_NUMBA_MIN_PARTICLE_STEPS
+    assert dem.solver.choose_kernel("auto", system, 100) == "numpy"
+    bonded = dem.Model(
+        spheres=dem.Spheres(
+            position_m=[[0, 0, 0], [2 * RADIUS, 0, 0]], radius_m=RADIUS, density_kg_m3=DENSITY
+        ),
+        materials=(MATERIAL,),
+        bonds=dem.Bonds(
+            i=[0],
+            j=[1],
+            youngs_modulus_Pa=1e7,
+            poisson_ratio=0.3,
+            radius_m=0.5 * RADIUS,
+            tensile_strength_Pa=math.inf,
+            shear_strength_Pa=math.inf,
+        ),
+    )
+    with pytest.raises(dem.ModelError, match="bonds"):
+        dem.solver.choose_kernel("numba", build_system(bonded), 10_000)
+    assert dem.solver.choose_kernel("auto", build_system(bonded), 10**9) == "numpy"
