@@ -2,6 +2,15 @@
 
 Each block mirrors a function of the reference — named in the comments — with the same order of
 floating-point operations where that is cheap, so that the two paths agree to round-off.
+
+* :func:`contact_forces` — interactions.contact_forces over the candidate list, in place;
+* :func:`advance` — the run loop's steps (solver.run: velocity Verlet, gravity, loads, global
+  damping, the ledger's power integrals) for a range of steps, without returning to Python;
+* :func:`build_candidates` — neighbours.build_neighbour_list with a cell grid (the same list);
+* :func:`carry_rows` — the history carried to a rebuilt list by merging the sorted keys.
+
+All are compiled with ``error_model="numpy"`` (a division by zero gives inf/nan as in numpy, and
+no zero-divisor checks are compiled in) and without fastmath (the order of operations matters).
 """
 
 from __future__ import annotations
@@ -13,8 +22,42 @@ from numba import njit
 
 _SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
+#: columns of the per-candidate history array (row c = candidate c of the neighbour list);
+#: rows of candidates that are not touching are all zero
+H_NORMAL, H_FORCE, H_K_T, H_MOMENT, H_T_ENERGY, H_R_ENERGY, H_COLUMNS = 0, 3, 6, 7, 10, 11, 12
+#: entries of the law array
+LAW_HOOKE, LAW_K_N, LAW_K_T, LAW_ZETA, LAW_FRICTION, LAW_ROLLING, LAW_TENSION, LAW_T_DAMPING = (
+    range(8)
+)
+#: entries of the ledger array (advance): powers of the last step, what they integrate to, the
+#: energy stored in the contacts at the last step, and energy of springs deleted at a rebuild
+#: (added to the next step's losses)
+(
+    L_P_DAMPING,
+    L_P_FRICTION,
+    L_P_GLOBAL,
+    L_P_EXTERNAL,
+    L_CONTACT_DAMPING,
+    L_FRICTION,
+    L_ROLLING,
+    L_GLOBAL,
+    L_EXTERNAL_WORK,
+    L_SUPPLIED,
+    L_E_NORMAL,
+    L_E_TANGENTIAL,
+    L_E_ROLLING,
+    L_PENDING_T,
+    L_PENDING_R,
+    L_SIZE,
+) = range(16)
+#: what advance returns with the step it stopped at
+DONE, REBUILD, NON_FINITE = 0, 1, 2
 
-@njit(cache=True, inline="always")
+_JIT = dict(cache=True, error_model="numpy")
+_INLINE = dict(cache=True, error_model="numpy", inline="always")
+
+
+@njit(**_INLINE)
 def _onset_weight(overlap, approach_rate, dt, exponent):
     """normal.dashpot_onset_weight for one contact."""
     denominator = abs(approach_rate) * dt
@@ -28,10 +71,10 @@ def _onset_weight(overlap, approach_rate, dt, exponent):
     return (r + 0.5) ** (1.0 + exponent) / ((1.0 + exponent) * r**exponent)
 
 
-@njit(cache=True, inline="always")
-def _coulomb(f0, f1, f2, k, i0, i1, i2, d0, d1, d2, cap, out):
-    """tangential.coulomb_spring for one contact. Writes into ``out`` (9,): total force (3),
-    new spring (3), scaled dashpot (3); returns (slipping, slip loss)."""
+@njit(**_INLINE)
+def _coulomb(f0, f1, f2, k, i0, i1, i2, d0, d1, d2, cap):
+    """tangential.coulomb_spring for one contact: (slipping, slip loss, total force (3), new
+    spring (3), scaled dashpot (3))."""
     t0 = f0 - k * i0
     t1 = f1 - k * i1
     t2 = f2 - k * i2
@@ -53,22 +96,38 @@ def _coulomb(f0, f1, f2, k, i0, i1, i2, d0, d1, d2, cap, out):
         if k > 0:
             stored = ((n0 * n0 + n1 * n1 + n2 * n2) - (f0 * f0 + f1 * f1 + f2 * f2)) / (2.0 * k)
         loss = work - stored
-    out[0] = s0 * scale
-    out[1] = s1 * scale
-    out[2] = s2 * scale
-    out[3] = n0
-    out[4] = n1
-    out[5] = n2
-    out[6] = d0 * scale
-    out[7] = d1 * scale
-    out[8] = d2 * scale
-    return slipping, loss
+    return (
+        slipping,
+        loss,
+        s0 * scale,
+        s1 * scale,
+        s2 * scale,
+        n0,
+        n1,
+        n2,
+        d0 * scale,
+        d1 * scale,
+        d2 * scale,
+    )
 
 
-@njit(cache=True, inline="always")
-def _carry(v0, v1, v2, p0, p1, p2, n0, n1, n2, twist, k_old, k_new, out):
-    """geometry.rotate_with_contact then tangential.rescale_on_shrinking for one contact;
-    writes the carried vector into out[0:3], returns the rescale loss."""
+@njit(**_INLINE)
+def _cos_sin(t):
+    """(cos t, sin t). A contact turns by a small angle per step (|ω dt| ~ 1e-3): there the
+    Taylor polynomials (to t⁸ and t⁹; truncation < 1e-17 relative for |t| < 0.01) agree with
+    libm's to rounding and cost a fraction of the two calls; larger angles go to libm."""
+    if abs(t) < 0.01:
+        t2 = t * t
+        cos_t = 1.0 - t2 * (0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0 - t2 * (1.0 / 40320.0))))
+        sin_t = t * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0))))
+        return cos_t, sin_t
+    return math.cos(t), math.sin(t)
+
+
+@njit(**_INLINE)
+def _carry(v0, v1, v2, p0, p1, p2, n0, n1, n2, twist, k_old, k_new):
+    """geometry.rotate_with_contact then tangential.rescale_on_shrinking for one contact:
+    (carried vector (3), rescale loss)."""
     # rotate_with_contact: smallest rotation n_old → n, twist about n, project
     a0 = p1 * n2 - p2 * n1
     a1 = p2 * n0 - p0 * n2
@@ -81,8 +140,7 @@ def _carry(v0, v1, v2, p0, p1, p2, n0, n1, n2, twist, k_old, k_new, out):
     r0 = v0 * cosine + c0 + a0 * av
     r1 = v1 * cosine + c1 + a1 * av
     r2 = v2 * cosine + c2 + a2 * av
-    cos_t = math.cos(twist)
-    sin_t = math.sin(twist)
+    cos_t, sin_t = _cos_sin(twist)
     x0 = n1 * r2 - n2 * r1
     x1 = n2 * r0 - n0 * r2
     x2 = n0 * r1 - n1 * r0
@@ -98,25 +156,38 @@ def _carry(v0, v1, v2, p0, p1, p2, n0, n1, n2, twist, k_old, k_new, out):
     ratio = 1.0
     if k_new < k_old:
         ratio = k_new / (k_old if k_old > 0 else 1.0)
-    out[0] = w0 * ratio
-    out[1] = w1 * ratio
-    out[2] = w2 * ratio
     squared = w0 * w0 + w1 * w1 + w2 * w2
     before = 0.5 * squared / k_old if k_old > 0 else 0.0
     after = 0.5 * squared * ratio**2 / k_new if k_new > 0 else 0.0
-    return before - after
+    return w0 * ratio, w1 * ratio, w2 * ratio, before - after
 
 
-@njit(cache=True)
-def pair_loop(
+@njit(**_INLINE)
+def _velocities(a, b, s, derived, h):
+    """(half-step velocity (3), predicted velocity (3)) of sphere s: given (a = half, b =
+    predicted), or derived from the velocity a and acceleration b of the last step as the run
+    loop does (integrator.half_kick, predicted_velocity: v + a dt/2, then + a dt/2 again)."""
+    if derived:
+        h0 = a[s, 0] + h * b[s, 0]
+        h1 = a[s, 1] + h * b[s, 1]
+        h2 = a[s, 2] + h * b[s, 2]
+        return h0, h1, h2, h0 + h * b[s, 0], h1 + h * b[s, 1], h2 + h * b[s, 2]
+    return a[s, 0], a[s, 1], a[s, 2], b[s, 0], b[s, 1], b[s, 2]
+
+
+@njit(**_JIT)
+def contact_forces(
     cand_i,
     cand_p,
     pair_count,
     position,
-    v_half,
-    w_half,
-    v_pred,
-    w_pred,
+    va,
+    vb,
+    wa,
+    wb,
+    derived,
+    h,
+    dt,
     radius,
     body_inverse_radius,
     body_inverse_mass,
@@ -125,53 +196,40 @@ def pair_loop(
     body_shear_compliance,
     wall_point,
     wall_normal,
-    is_hooke,
-    k_n,
-    k_t_given,
-    zeta,
-    friction,
-    rolling_friction,
-    tension,
-    tangential_damping,
-    dt,
-    h_normal,
-    h_force,
-    h_k_t,
-    h_moment,
-    h_touching,
-    h_t_energy,
-    h_r_energy,
-    o_normal,
-    o_force,
-    o_k_t,
-    o_moment,
-    o_touching,
-    o_t_energy,
-    o_r_energy,
-    gap_out,
-    fn_reported,
-    ft_reported,
-    on_partner,
-    on_i,
-    torque_i_sum,
-    torque_p_sum,
-    rep_partner,
-    rep_i,
+    law,
+    history,
+    touching,
     force,
     torque,
+    report,
+    gap_out,
+    fn_out,
+    ft_out,
     reported,
     sums,
 ):
-    """interactions.contact_forces over every candidate (no bonds, no bridges): writes the new
-    history, the per-candidate table values, the per-sphere sums and the ledger sums
-    (elastic normal/tangential/rolling, damping and friction power, friction and rolling loss)."""
+    """interactions.contact_forces over every candidate (no bonds, no bridges), in place.
+
+    Velocities: ``derived`` False — (va, vb, wa, wb) = (v half, v predicted, ω half, ω predicted);
+    True — (velocity, acceleration, spin, angular acceleration) of the last step, from which the
+    half-step and predicted velocities are formed (:func:`_velocities`).
+
+    Adds the contact forces and torques to ``force`` and ``torque`` (the caller zeroes them);
+    updates ``history``/``touching`` in place (a row is read before it is written; rows of pairs
+    that do not touch are zero and are not written; a spring whose bodies separated is deleted,
+    its energy lost); ``sums`` = (elastic normal, tangential, rolling, damping power, friction
+    power, friction loss, rolling loss). With ``report``: for touching candidates, the gap and the
+    table's fn and |ft| (with the undamped-onset dashpot) into gap_out/fn_out/ft_out, and the
+    reported force added to ``reported`` (zeroed by the caller); without, those are skipped."""
     n = position.shape[0]
-    on_partner[:] = 0.0
-    on_i[:] = 0.0
-    torque_i_sum[:] = 0.0
-    torque_p_sum[:] = 0.0
-    rep_partner[:] = 0.0
-    rep_i[:] = 0.0
+    is_hooke = law[LAW_HOOKE] != 0.0
+    k_n = law[LAW_K_N]
+    k_t_given = law[LAW_K_T]
+    zeta = law[LAW_ZETA]
+    friction = law[LAW_FRICTION]
+    rolling_friction = law[LAW_ROLLING]
+    tension = law[LAW_TENSION] != 0.0
+    tangential_damping = law[LAW_T_DAMPING] != 0.0
     e_normal = 0.0
     e_tangential = 0.0
     e_rolling = 0.0
@@ -181,11 +239,6 @@ def pair_loop(
     loss_rolling = 0.0
     exponent = 0.0 if is_hooke else 0.25
     has_spring = friction > 0.0 or rolling_friction > 0.0
-    out_t = np.empty(9)
-    out_r = np.empty(9)
-    out_rep = np.empty(9)
-    carried = np.empty(3)
-    zero = 0.0
     for c in range(cand_i.shape[0]):
         i = cand_i[c]
         p = cand_p[c]
@@ -197,8 +250,14 @@ def pair_loop(
             s0 = position[p, 0] - position[i, 0]
             s1 = position[p, 1] - position[i, 1]
             s2 = position[p, 2] - position[i, 2]
-            distance = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-            gap = distance - radius[i] - radius[p]
+            squared = s0 * s0 + s1 * s1 + s2 * s2
+            reach = radius[i] + radius[p]
+            if squared > reach * reach * (1.0 + 1e-9):
+                # clearly apart (the exact gap below would be > 0 too): no contact
+                gap = 1.0
+            else:
+                distance = math.sqrt(squared)
+                gap = distance - radius[i] - radius[p]
         else:
             k = p - n
             gap = (
@@ -206,24 +265,15 @@ def pair_loop(
                 + (position[i, 1] - wall_point[k, 1]) * wall_normal[k, 1]
                 + (position[i, 2] - wall_point[k, 2]) * wall_normal[k, 2]
             ) - radius[i]
-        gap_out[c] = gap
-        if h_touching[c] and not gap < 0.0:
-            # a spring of the previous step whose bodies no longer touch: deleted
-            loss_friction += h_t_energy[c]
-            loss_rolling += h_r_energy[c]
+        found = touching[c]
         if not gap < 0.0:
-            o_touching[c] = False
-            o_force[c, 0] = zero
-            o_force[c, 1] = zero
-            o_force[c, 2] = zero
-            o_moment[c, 0] = zero
-            o_moment[c, 1] = zero
-            o_moment[c, 2] = zero
-            o_k_t[c] = zero
-            o_t_energy[c] = zero
-            o_r_energy[c] = zero
-            fn_reported[c] = zero
-            ft_reported[c] = zero
+            if found:
+                # a spring of the previous step whose bodies no longer touch: deleted
+                loss_friction += history[c, H_T_ENERGY]
+                loss_rolling += history[c, H_R_ENERGY]
+                touching[c] = False
+                for col in range(H_COLUMNS):
+                    history[c, col] = 0.0
             continue
         if sphere:
             n0 = s0 / distance
@@ -234,7 +284,6 @@ def pair_loop(
             n1 = -wall_normal[k, 1]
             n2 = -wall_normal[k, 2]
         overlap = -gap
-        found = h_touching[c]
         # -------------------------------------------- effective properties (materials.py)
         r_star = 1.0 / (body_inverse_radius[i] + body_inverse_radius[p])
         moving = body_inverse_mass[i] + body_inverse_mass[p]
@@ -244,29 +293,29 @@ def pair_loop(
         g_star = 1.0 / (body_shear_compliance[i] + body_shear_compliance[p])
         lever_i = radius[i] - 0.5 * overlap
         # -------------------------------------------- contact-point velocities (live_pairs)
+        vhi0, vhi1, vhi2, vpi0, vpi1, vpi2 = _velocities(va, vb, i, derived, h)
+        whi0, whi1, whi2, wpi0, wpi1, wpi2 = _velocities(wa, wb, i, derived, h)
         if sphere:
             lever_p = radius[p] - 0.5 * overlap
-            vp0, vp1, vp2 = v_pred[p, 0], v_pred[p, 1], v_pred[p, 2]
-            wp0, wp1, wp2 = w_pred[p, 0], w_pred[p, 1], w_pred[p, 2]
-            vh0, vh1, vh2 = v_half[p, 0], v_half[p, 1], v_half[p, 2]
-            wh0, wh1, wh2 = w_half[p, 0], w_half[p, 1], w_half[p, 2]
+            vh0, vh1, vh2, vp0, vp1, vp2 = _velocities(va, vb, p, derived, h)
+            wh0, wh1, wh2, wp0, wp1, wp2 = _velocities(wa, wb, p, derived, h)
         else:
             lever_p = 0.0
             vp0 = vp1 = vp2 = wp0 = wp1 = wp2 = 0.0
             vh0 = vh1 = vh2 = wh0 = wh1 = wh2 = 0.0
         # relative_pred = v[p] − v[i] − (lever_i ω_i + lever_p ω_p) × n
-        u0 = lever_i * w_pred[i, 0] + lever_p * wp0
-        u1 = lever_i * w_pred[i, 1] + lever_p * wp1
-        u2 = lever_i * w_pred[i, 2] + lever_p * wp2
-        rp0 = vp0 - v_pred[i, 0] - (u1 * n2 - u2 * n1)
-        rp1 = vp1 - v_pred[i, 1] - (u2 * n0 - u0 * n2)
-        rp2 = vp2 - v_pred[i, 2] - (u0 * n1 - u1 * n0)
-        u0 = lever_i * w_half[i, 0] + lever_p * wh0
-        u1 = lever_i * w_half[i, 1] + lever_p * wh1
-        u2 = lever_i * w_half[i, 2] + lever_p * wh2
-        rh0 = vh0 - v_half[i, 0] - (u1 * n2 - u2 * n1)
-        rh1 = vh1 - v_half[i, 1] - (u2 * n0 - u0 * n2)
-        rh2 = vh2 - v_half[i, 2] - (u0 * n1 - u1 * n0)
+        u0 = lever_i * wpi0 + lever_p * wp0
+        u1 = lever_i * wpi1 + lever_p * wp1
+        u2 = lever_i * wpi2 + lever_p * wp2
+        rp0 = vp0 - vpi0 - (u1 * n2 - u2 * n1)
+        rp1 = vp1 - vpi1 - (u2 * n0 - u0 * n2)
+        rp2 = vp2 - vpi2 - (u0 * n1 - u1 * n0)
+        u0 = lever_i * whi0 + lever_p * wh0
+        u1 = lever_i * whi1 + lever_p * wh1
+        u2 = lever_i * whi2 + lever_p * wh2
+        rh0 = vh0 - vhi0 - (u1 * n2 - u2 * n1)
+        rh1 = vh1 - vhi1 - (u2 * n0 - u0 * n2)
+        rh2 = vh2 - vhi2 - (u0 * n1 - u1 * n0)
         rate = -(rp0 * n0 + rp1 * n1 + rp2 * n2)
         # -------------------------------------------- normal (normal_forces)
         onset = _onset_weight(overlap, rate, dt, exponent)
@@ -288,7 +337,6 @@ def pair_loop(
         p_damping += (fn - elastic) * rate
         pressing = max(fn, 0.0)
         pressing_rep = max(fn_rep, 0.0)
-        fn_reported[c] = fn_rep
         # -------------------------------------------- tangential (friction_forces)
         k_t = 0.0
         if has_spring:
@@ -299,25 +347,23 @@ def pair_loop(
             else:
                 k_t = 8.0 * g_star * math.sqrt(r_star * overlap)
         if found:
-            p0, p1, p2 = h_normal[c, 0], h_normal[c, 1], h_normal[c, 2]
-            k_t_old = h_k_t[c]
+            p0, p1, p2 = history[c, 0], history[c, 1], history[c, 2]
+            k_t_old = history[c, H_K_T]
         else:
             p0, p1, p2 = n0, n1, n2
             k_t_old = 0.0
-        twist = (
-            0.5
-            * ((w_half[i, 0] + wh0) * n0 + (w_half[i, 1] + wh1) * n1 + (w_half[i, 2] + wh2) * n2)
-            * dt
-        )
+        twist = 0.5 * ((whi0 + wh0) * n0 + (whi1 + wh1) * n1 + (whi2 + wh2) * n2) * dt
         ft0 = ft1 = ft2 = 0.0
         fr0 = fr1 = fr2 = 0.0
+        sp0 = sp1 = sp2 = 0.0
         t_energy = 0.0
         if friction > 0.0:
+            c0 = c1 = c2 = 0.0
             if found:
-                loss_friction += _carry(
-                    h_force[c, 0],
-                    h_force[c, 1],
-                    h_force[c, 2],
+                c0, c1, c2, lost = _carry(
+                    history[c, H_FORCE],
+                    history[c, H_FORCE + 1],
+                    history[c, H_FORCE + 2],
                     p0,
                     p1,
                     p2,
@@ -327,10 +373,8 @@ def pair_loop(
                     twist,
                     k_t_old,
                     k_t,
-                    carried,
                 )
-            else:
-                carried[0] = carried[1] = carried[2] = 0.0
+                loss_friction += lost
             # tangential parts of the predicted and half-step relative velocities
             dp = rp0 * n0 + rp1 * n1 + rp2 * n2
             tp0, tp1, tp2 = rp0 - dp * n0, rp1 - dp * n1, rp2 - dp * n2
@@ -344,10 +388,10 @@ def pair_loop(
                 uw0, uw1, uw2 = -c_t * tp0, -c_t * tp1, -c_t * tp2
             else:
                 uw0 = uw1 = uw2 = 0.0
-            slipping, slip = _coulomb(
-                carried[0],
-                carried[1],
-                carried[2],
+            (slipping, slip, ft0, ft1, ft2, sp0, sp1, sp2, dd0, dd1, dd2) = _coulomb(
+                c0,
+                c1,
+                c2,
                 k_t,
                 i0,
                 i1,
@@ -356,49 +400,31 @@ def pair_loop(
                 onset * uw1,
                 onset * uw2,
                 friction * pressing,
-                out_t,
             )
-            _coulomb(
-                carried[0],
-                carried[1],
-                carried[2],
-                k_t,
-                i0,
-                i1,
-                i2,
-                uw0,
-                uw1,
-                uw2,
-                friction * pressing_rep,
-                out_rep,
-            )
-            ft0, ft1, ft2 = out_t[0], out_t[1], out_t[2]
-            fr0, fr1, fr2 = out_rep[0], out_rep[1], out_rep[2]
-            o_force[c, 0], o_force[c, 1], o_force[c, 2] = out_t[3], out_t[4], out_t[5]
-            power = -(out_t[6] * tp0 + out_t[7] * tp1 + out_t[8] * tp2)
+            if report:
+                (_, _, fr0, fr1, fr2, _, _, _, _, _, _) = _coulomb(
+                    c0, c1, c2, k_t, i0, i1, i2, uw0, uw1, uw2, friction * pressing_rep
+                )
+            power = -(dd0 * tp0 + dd1 * tp1 + dd2 * tp2)
             if slipping:
                 p_friction += power
             else:
                 p_damping += power
             loss_friction += slip
             if k_t > 0:
-                t_energy = (
-                    0.5 * (out_t[3] * out_t[3] + out_t[4] * out_t[4] + out_t[5] * out_t[5]) / k_t
-                )
-        else:
-            o_force[c, 0] = o_force[c, 1] = o_force[c, 2] = 0.0
+                t_energy = 0.5 * (sp0 * sp0 + sp1 * sp1 + sp2 * sp2) / k_t
         e_tangential += t_energy
-        ft_reported[c] = math.sqrt(fr0 * fr0 + fr1 * fr1 + fr2 * fr2)
         # -------------------------------------------- rolling (rolling_moments)
         m0 = m1 = m2 = 0.0
         r_energy = 0.0
         if rolling_friction > 0.0:
             k_r = k_t * r_star**2
+            c0 = c1 = c2 = 0.0
             if found:
-                loss_rolling += _carry(
-                    h_moment[c, 0],
-                    h_moment[c, 1],
-                    h_moment[c, 2],
+                c0, c1, c2, lost = _carry(
+                    history[c, H_MOMENT],
+                    history[c, H_MOMENT + 1],
+                    history[c, H_MOMENT + 2],
                     p0,
                     p1,
                     p2,
@@ -408,73 +434,66 @@ def pair_loop(
                     twist,
                     k_t_old * r_star**2,
                     k_r,
-                    carried,
                 )
-            else:
-                carried[0] = carried[1] = carried[2] = 0.0
-            q0, q1, q2 = w_half[i, 0] - wh0, w_half[i, 1] - wh1, w_half[i, 2] - wh2
+                loss_rolling += lost
+            q0, q1, q2 = whi0 - wh0, whi1 - wh1, whi2 - wh2
             dq = q0 * n0 + q1 * n1 + q2 * n2
             i0, i1, i2 = (q0 - dq * n0) * dt, (q1 - dq * n1) * dt, (q2 - dq * n2) * dt
-            _, slip = _coulomb(
-                carried[0],
-                carried[1],
-                carried[2],
-                k_r,
-                i0,
-                i1,
-                i2,
-                0.0,
-                0.0,
-                0.0,
-                rolling_friction * r_star * pressing,
-                out_r,
+            (_, slip, m0, m1, m2, _, _, _, _, _, _) = _coulomb(
+                c0, c1, c2, k_r, i0, i1, i2, 0.0, 0.0, 0.0, rolling_friction * r_star * pressing
             )
-            m0, m1, m2 = out_r[0], out_r[1], out_r[2]
             loss_rolling += slip
             if k_r > 0:
                 r_energy = 0.5 * (m0 * m0 + m1 * m1 + m2 * m2) / k_r
         e_rolling += r_energy
-        o_moment[c, 0], o_moment[c, 1], o_moment[c, 2] = m0, m1, m2
-        # -------------------------------------------- history
-        o_touching[c] = True
-        o_normal[c, 0], o_normal[c, 1], o_normal[c, 2] = n0, n1, n2
-        o_k_t[c] = k_t
-        o_t_energy[c] = t_energy
-        o_r_energy[c] = r_energy
+        # -------------------------------------------- history (in place)
+        touching[c] = True
+        history[c, 0] = n0
+        history[c, 1] = n1
+        history[c, 2] = n2
+        history[c, H_FORCE] = sp0
+        history[c, H_FORCE + 1] = sp1
+        history[c, H_FORCE + 2] = sp2
+        history[c, H_K_T] = k_t
+        history[c, H_MOMENT] = m0
+        history[c, H_MOMENT + 1] = m1
+        history[c, H_MOMENT + 2] = m2
+        history[c, H_T_ENERGY] = t_energy
+        history[c, H_R_ENERGY] = r_energy
         # -------------------------------------------- sums onto the spheres
         f0 = fn * n0 + ft0
         f1 = fn * n1 + ft1
         f2 = fn * n2 + ft2
-        g0 = fn_rep * n0 + fr0
-        g1 = fn_rep * n1 + fr1
-        g2 = fn_rep * n2 + fr2
         # torque on i: −(lever_i n) × f_t + M_r
         a0, a1, a2 = lever_i * n0, lever_i * n1, lever_i * n2
-        on_i[i, 0] += f0
-        on_i[i, 1] += f1
-        on_i[i, 2] += f2
-        rep_i[i, 0] += g0
-        rep_i[i, 1] += g1
-        rep_i[i, 2] += g2
-        torque_i_sum[i, 0] += -(a1 * ft2 - a2 * ft1) + m0
-        torque_i_sum[i, 1] += -(a2 * ft0 - a0 * ft2) + m1
-        torque_i_sum[i, 2] += -(a0 * ft1 - a1 * ft0) + m2
+        force[i, 0] -= f0
+        force[i, 1] -= f1
+        force[i, 2] -= f2
+        torque[i, 0] += -(a1 * ft2 - a2 * ft1) + m0
+        torque[i, 1] += -(a2 * ft0 - a0 * ft2) + m1
+        torque[i, 2] += -(a0 * ft1 - a1 * ft0) + m2
         if sphere:
             b0, b1, b2 = lever_p * n0, lever_p * n1, lever_p * n2
-            on_partner[p, 0] += f0
-            on_partner[p, 1] += f1
-            on_partner[p, 2] += f2
-            rep_partner[p, 0] += g0
-            rep_partner[p, 1] += g1
-            rep_partner[p, 2] += g2
-            torque_p_sum[p, 0] += -(b1 * ft2 - b2 * ft1) - m0
-            torque_p_sum[p, 1] += -(b2 * ft0 - b0 * ft2) - m1
-            torque_p_sum[p, 2] += -(b0 * ft1 - b1 * ft0) - m2
-    for s in range(n):
-        for a in range(3):
-            force[s, a] = on_partner[s, a] - on_i[s, a]
-            reported[s, a] = rep_partner[s, a] - rep_i[s, a]
-            torque[s, a] = torque_i_sum[s, a] + torque_p_sum[s, a]
+            force[p, 0] += f0
+            force[p, 1] += f1
+            force[p, 2] += f2
+            torque[p, 0] += -(b1 * ft2 - b2 * ft1) - m0
+            torque[p, 1] += -(b2 * ft0 - b0 * ft2) - m1
+            torque[p, 2] += -(b0 * ft1 - b1 * ft0) - m2
+        if report:
+            gap_out[c] = gap
+            fn_out[c] = fn_rep
+            ft_out[c] = math.sqrt(fr0 * fr0 + fr1 * fr1 + fr2 * fr2)
+            g0 = fn_rep * n0 + fr0
+            g1 = fn_rep * n1 + fr1
+            g2 = fn_rep * n2 + fr2
+            reported[i, 0] -= g0
+            reported[i, 1] -= g1
+            reported[i, 2] -= g2
+            if sphere:
+                reported[p, 0] += g0
+                reported[p, 1] += g1
+                reported[p, 2] += g2
     sums[0] = e_normal
     sums[1] = e_tangential
     sums[2] = e_rolling
@@ -484,22 +503,56 @@ def pair_loop(
     sums[6] = loss_rolling
 
 
-@njit(cache=True)
-def kick_drift(position, velocity, spin, acc, ang, dt, reference, v_half, w_half, v_pred, w_pred):
-    """integrator.half_kick, drift and predicted_velocity in one pass, in place; returns the
-    largest squared displacement since ``reference`` (neighbours.needs_rebuild)."""
+# --------------------------------------------------------------------------------------------
+# the step loop
+
+
+@njit(**_INLINE)
+def _sign(x):
+    """np.sign for a float (0 at 0, nan stays nan)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x * 0.0 if x != x else 0.0
+
+
+@njit(**_JIT)
+def applied_forces(t, load_sphere, load_direction, load_times, load_forces, load_count, applied):
+    """loads.load_forces at time t into the rows of ``applied`` that carry a load (the others
+    stay zero): loads.load_magnitudes for each load, summed per sphere in load order."""
+    for l in range(load_sphere.shape[0]):
+        for a in range(3):
+            applied[load_sphere[l], a] = 0.0
+    for l in range(load_sphere.shape[0]):
+        count = load_count[l]
+        passed = 0
+        for j in range(load_times.shape[1]):
+            if load_times[l, j] <= t:
+                passed += 1
+        upper = min(max(passed, 1), max(count - 1, 1))
+        upper = min(upper, count - 1)
+        lower = max(upper - 1, 0)
+        t0, t1 = load_times[l, lower], load_times[l, upper]
+        f0, f1 = load_forces[l, lower], load_forces[l, upper]
+        slope = (f1 - f0) / (t1 - t0) if upper > lower else 0.0
+        value = f0 + slope * (t - t0)
+        if passed == 0:
+            value = load_forces[l, 0]
+        for a in range(3):
+            applied[load_sphere[l], a] += value * load_direction[l, a]
+
+
+@njit(**_JIT)
+def drift(position, velocity, acc, reference, dt):
+    """integrator.half_kick then drift, positions only, in place; returns the largest squared
+    displacement since ``reference`` (neighbours.needs_rebuild)."""
     h = 0.5 * dt
     largest = 0.0
     for s in range(position.shape[0]):
         moved = 0.0
         for a in range(3):
-            vh = velocity[s, a] + h * acc[s, a]
-            wh = spin[s, a] + h * ang[s, a]
-            v_half[s, a] = vh
-            w_half[s, a] = wh
-            v_pred[s, a] = vh + h * acc[s, a]
-            w_pred[s, a] = wh + h * ang[s, a]
-            x = position[s, a] + dt * vh
+            x = position[s, a] + dt * (velocity[s, a] + h * acc[s, a])
             position[s, a] = x
             d = x - reference[s, a]
             moved += d * d
@@ -507,19 +560,488 @@ def kick_drift(position, velocity, spin, acc, ang, dt, reference, v_half, w_half
     return largest
 
 
-@njit(cache=True)
-def accelerate_kick(
-    force, torque, mass, inertia, fixed, v_half, w_half, dt, acc, ang, velocity, spin
+@njit(**_JIT)
+def kick(
+    h,
+    dt,
+    fuse_drift,
+    position,
+    velocity,
+    spin,
+    acc,
+    ang,
+    force,
+    torque,
+    mass,
+    gravity,
+    applied,
+    has_loads,
+    inertial_mass,
+    inertial_inertia,
+    inverse_mass,
+    inverse_inertia,
+    fixed,
+    local,
+    viscous,
+    reference,
+    out,
 ):
-    """integrator.acceleration and the closing half_kick in one pass, in place."""
-    h = 0.5 * dt
-    for s in range(force.shape[0]):
+    """solver.run after the force evaluation, one pass over the spheres, in place: the half-step
+    and predicted velocities (from velocity and acc of the last step), the unbalanced force with
+    gravity, loads and global damping (``total``), the new accelerations and the closing half
+    kick; the contact ``force``/``torque`` accumulators are zeroed for the next evaluation. With
+    ``fuse_drift`` the next step's half kick and drift follow (positions only).
+
+    The accelerations are the unbalanced force times the inverse (inertial) mass and moment
+    of inertia — integrator.acceleration divides; a product is several times cheaper than a
+    division and differs from it by at most one rounding (1 ulp of a).
+
+    ``out`` = (damping power Σ F_d·v + Σ T_d·ω, external power Σ F_applied·v, largest squared
+    displacement since ``reference`` after the drift, Σ (x + v + ω) for the finiteness test)."""
+    p_force = 0.0
+    p_torque = 0.0
+    p_external = 0.0
+    largest = 0.0
+    check = 0.0
+    for s in range(position.shape[0]):
+        m = inertial_mass[s]
+        inertia = inertial_inertia[s]
+        inv_m = inverse_mass[s]
+        inv_i = inverse_inertia[s]
+        still = fixed[s]
+        moved = 0.0
         for a in range(3):
-            if fixed[s]:
-                acc[s, a] = 0.0
-                ang[s, a] = 0.0
+            vh = velocity[s, a] + h * acc[s, a]
+            vp = vh + h * acc[s, a]
+            wh = spin[s, a] + h * ang[s, a]
+            wp = wh + h * ang[s, a]
+            f = force[s, a] + mass[s] * gravity[a]  # + gravity_force = mass[:, None] * g
+            if has_loads:
+                f = f + applied[s, a]
+            t = torque[s, a]
+            damp_f = 0.0
+            damp_t = 0.0
+            if local > 0.0:
+                damp_f += -local * abs(f) * _sign(vp)
+                damp_t += -local * abs(t) * _sign(wp)
+            if viscous > 0.0:
+                damp_f += -viscous * m * vp
+                damp_t += -viscous * inertia * wp
+            if still:
+                an = 0.0
+                bn = 0.0
             else:
-                acc[s, a] = force[s, a] / mass[s]
-                ang[s, a] = torque[s, a] / inertia[s]
-            velocity[s, a] = v_half[s, a] + h * acc[s, a]
-            spin[s, a] = w_half[s, a] + h * ang[s, a]
+                an = (f + damp_f) * inv_m
+                bn = (t + damp_t) * inv_i
+            v = vh + h * an
+            w = wh + h * bn
+            p_force += damp_f * v
+            p_torque += damp_t * w
+            if has_loads:
+                p_external += applied[s, a] * v
+            x = position[s, a]
+            check += x + v + w
+            velocity[s, a] = v
+            spin[s, a] = w
+            acc[s, a] = an
+            ang[s, a] = bn
+            force[s, a] = 0.0
+            torque[s, a] = 0.0
+            if fuse_drift:
+                x = x + dt * (v + h * an)
+                position[s, a] = x
+                d = x - reference[s, a]
+                moved += d * d
+        largest = max(largest, moved)
+    out[0] = p_force + p_torque
+    out[1] = p_external
+    out[2] = largest
+    out[3] = check
+
+
+@njit(**_JIT)
+def kick_plain(
+    h,
+    dt,
+    fuse_drift,
+    position,
+    velocity,
+    spin,
+    acc,
+    ang,
+    force,
+    torque,
+    mass,
+    gravity,
+    inverse_mass,
+    inverse_inertia,
+    reference,
+    out,
+):
+    """:func:`kick` without loads and global damping (then the same arithmetic), written
+    without branches in the loop — fixed spheres have zero inverse mass and inertia, so their
+    accelerations are 0 — which makes it about twice as fast; ``out`` as :func:`kick` (the
+    damping and external powers are 0; out[3] is inf if a position or velocity is not
+    finite, else 0)."""
+    g0, g1, g2 = gravity[0], gravity[1], gravity[2]
+    largest = 0.0
+    bad = False
+    for s in range(position.shape[0]):
+        inv_m = inverse_mass[s]
+        inv_i = inverse_inertia[s]
+        m = mass[s]
+        moved = 0.0
+        for a in range(3):
+            g = g0 if a == 0 else (g1 if a == 1 else g2)
+            vh = velocity[s, a] + h * acc[s, a]
+            wh = spin[s, a] + h * ang[s, a]
+            an = (force[s, a] + m * g) * inv_m
+            bn = torque[s, a] * inv_i
+            v = vh + h * an
+            w = wh + h * bn
+            x = position[s, a]
+            y = x + v + w
+            bad |= y - y != 0.0  # inf or nan
+            velocity[s, a] = v
+            spin[s, a] = w
+            acc[s, a] = an
+            ang[s, a] = bn
+            force[s, a] = 0.0
+            torque[s, a] = 0.0
+            if fuse_drift:
+                x = x + dt * (v + h * an)
+                position[s, a] = x
+                d = x - reference[s, a]
+                moved += d * d
+        largest = largest if largest >= moved else moved
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = largest
+    out[3] = math.inf if bad else 0.0
+
+
+@njit(**_JIT)
+def advance(
+    first_step,
+    last_step,
+    report_step,
+    drifted,
+    dt,
+    rebuild_squared,
+    cand_i,
+    cand_p,
+    pair_count,
+    reference,
+    position,
+    velocity,
+    spin,
+    acc,
+    ang,
+    radius,
+    body_inverse_radius,
+    body_inverse_mass,
+    body_true_inverse_mass,
+    body_normal_compliance,
+    body_shear_compliance,
+    wall_point,
+    wall_normal,
+    law,
+    inertial_mass,
+    inertial_inertia,
+    inverse_mass,
+    inverse_inertia,
+    fixed,
+    mass,
+    gravity,
+    load_sphere,
+    load_direction,
+    load_times,
+    load_forces,
+    load_count,
+    applied,
+    local,
+    viscous,
+    history,
+    touching,
+    force,
+    torque,
+    gap_out,
+    fn_out,
+    ft_out,
+    reported,
+    sums,
+    out,
+    ledger,
+):
+    """Steps first_step..last_step of solver.run's loop (t = step dt) in place, from the state
+    after step first_step − 1 (positions already drifted if ``drifted``). Returns (step, code):
+    ``DONE`` after last_step; ``REBUILD`` when the positions of ``step`` (drifted) have moved
+    more than the skin criterion allows — the caller rebuilds the list and calls again with
+    drifted=True; ``NON_FINITE`` when step produced a non-finite position or velocity.
+
+    The ledger (``ledger``, L_* entries) integrates the powers with the trapezoidal rule and adds
+    the losses as solver.run does. ``report_step``: the step whose contacts are reported."""
+    h = 0.5 * dt
+    has_loads = load_sphere.shape[0] > 0
+    plain = not has_loads and not local > 0.0 and not viscous > 0.0
+    step = first_step
+    check_list = not drifted
+    moved = 0.0
+    if not drifted and step <= last_step:
+        moved = drift(position, velocity, acc, reference, dt)
+    while step <= last_step:
+        if check_list and moved > rebuild_squared:
+            return step, REBUILD
+        check_list = True
+        t = step * dt
+        if has_loads:
+            applied_forces(
+                t, load_sphere, load_direction, load_times, load_forces, load_count, applied
+            )
+        report = step == report_step
+        if report:
+            reported[:] = 0.0
+        contact_forces(
+            cand_i, cand_p, pair_count, position, velocity, acc, spin, ang, True, h, dt,
+            radius, body_inverse_radius, body_inverse_mass, body_true_inverse_mass,
+            body_normal_compliance, body_shear_compliance, wall_point, wall_normal, law,
+            history, touching, force, torque, report, gap_out, fn_out, ft_out, reported, sums,
+        )  # fmt: skip
+        if plain:
+            kick_plain(
+                h, dt, step < last_step, position, velocity, spin, acc, ang, force, torque,
+                mass, gravity, inverse_mass, inverse_inertia, reference, out,
+            )  # fmt: skip
+        else:
+            kick(
+                h, dt, step < last_step, position, velocity, spin, acc, ang, force, torque,
+                mass, gravity, applied, has_loads, inertial_mass, inertial_inertia,
+                inverse_mass, inverse_inertia, fixed, local, viscous, reference, out,
+            )  # fmt: skip
+        if not math.isfinite(out[3]):
+            return step, NON_FINITE
+        moved = out[2]
+        # the ledger (solver.run: powers, trapezoid, losses)
+        p_damping, p_friction, p_global, p_external = sums[3], sums[4], -out[0], out[1]
+        ledger[L_CONTACT_DAMPING] += 0.5 * (ledger[L_P_DAMPING] + p_damping) * dt
+        ledger[L_FRICTION] += 0.5 * (ledger[L_P_FRICTION] + p_friction) * dt
+        ledger[L_GLOBAL] += 0.5 * (ledger[L_P_GLOBAL] + p_global) * dt
+        ledger[L_EXTERNAL_WORK] += 0.5 * (ledger[L_P_EXTERNAL] + p_external) * dt
+        ledger[L_SUPPLIED] += 0.5 * (abs(ledger[L_P_EXTERNAL]) + abs(p_external)) * dt
+        ledger[L_P_DAMPING] = p_damping
+        ledger[L_P_FRICTION] = p_friction
+        ledger[L_P_GLOBAL] = p_global
+        ledger[L_P_EXTERNAL] = p_external
+        ledger[L_FRICTION] += sums[5] + ledger[L_PENDING_T]
+        ledger[L_ROLLING] += sums[6] + ledger[L_PENDING_R]
+        ledger[L_PENDING_T] = 0.0
+        ledger[L_PENDING_R] = 0.0
+        ledger[L_E_NORMAL] = sums[0]
+        ledger[L_E_TANGENTIAL] = sums[1]
+        ledger[L_E_ROLLING] = sums[2]
+        step += 1
+    return last_step, DONE
+
+
+# --------------------------------------------------------------------------------------------
+# the neighbour list
+
+
+@njit(**_JIT)
+def _grow(array, size):
+    bigger = np.empty(max(2 * array.shape[0], size), dtype=array.dtype)
+    bigger[: array.shape[0]] = array
+    return bigger
+
+
+@njit(**_JIT)
+def build_candidates(position, radius, wall_point, wall_normal, margin):
+    """neighbours.build_neighbour_list's candidates — sphere pairs (i < j) with gap < margin,
+    then sphere–wall pairs with gap < margin, sorted by key — found with a cell grid (cells at
+    least 2 max R + margin wide, the k-d tree's query radius) instead of scipy's k-d tree.
+    Returns (i, partner, key, pair_count).
+
+    Each cell is paired with itself and its 13 "forward" neighbours (every pair of cells once),
+    the spheres gathered in cell order; the pairs found are then bucketed by their smaller index
+    (a counting sort) and each bucket sorted, which gives the key order."""
+    n = position.shape[0]
+    n_walls = wall_point.shape[0]
+    pair_lo = np.empty(0, dtype=np.int64)
+    pair_hi = np.empty(0, dtype=np.int64)
+    found = 0
+    if n > 1:
+        cutoff = 2.0 * radius.max() + margin
+        lo = np.empty(3)
+        extent = np.empty(3)
+        for a in range(3):
+            lo[a] = position[:, a].min()
+            extent[a] = position[:, a].max() - lo[a]
+            if not extent[a] < 1e300:  # a blown-up state: one layer of cells on this axis
+                extent[a] = 0.0
+        cell = cutoff
+        while True:  # coarser cells if the grid would have many more cells than spheres
+            cells = 1.0
+            for a in range(3):
+                cells *= math.floor(extent[a] / cell) + 1.0
+            if cells <= 2 * n + 64:
+                break
+            cell *= max(1.25, (cells / (2 * n + 64)) ** (1.0 / 3.0))
+        dims = np.empty(3, dtype=np.int64)
+        total = 1
+        for a in range(3):
+            dims[a] = int(math.floor(extent[a] / cell)) + 1
+            total *= dims[a]
+        cell_of = np.empty(n, dtype=np.int64)
+        start = np.zeros(total + 1, dtype=np.int64)
+        for s in range(n):
+            linear = 0
+            for a in range(3):
+                q = (position[s, a] - lo[a]) / cell
+                q = 0 if not q > 0.0 else min(int(min(q, 1e15)), dims[a] - 1)
+                linear = linear * dims[a] + q
+            cell_of[s] = linear
+            start[linear + 1] += 1
+        for c in range(total):
+            start[c + 1] += start[c]
+        fill = start[:-1].copy()
+        member = np.empty(n, dtype=np.int64)
+        for s in range(n):
+            member[fill[cell_of[s]]] = s
+            fill[cell_of[s]] += 1
+        gathered = np.empty((n, 4))  # x, y, z, R in cell order
+        for slot in range(n):
+            s = member[slot]
+            gathered[slot, 0] = position[s, 0]
+            gathered[slot, 1] = position[s, 1]
+            gathered[slot, 2] = position[s, 2]
+            gathered[slot, 3] = radius[s]
+        capacity = 8 * n + 16
+        pair_lo = np.empty(capacity, dtype=np.int64)
+        pair_hi = np.empty(capacity, dtype=np.int64)
+        ny, nz = dims[1], dims[2]
+        for c in range(total):
+            first, last = start[c], start[c + 1]
+            if first == last:
+                continue
+            cx = c // (ny * nz)
+            cy = (c // nz) % ny
+            cz = c % nz
+            for offset in range(14):
+                if offset == 0:
+                    dx = dy = dz = 0
+                else:  # the 13 neighbours after this cell in (dx, dy, dz) order
+                    code = offset + 13
+                    dx = code // 9 - 1
+                    dy = (code // 3) % 3 - 1
+                    dz = code % 3 - 1
+                ox, oy, oz = cx + dx, cy + dy, cz + dz
+                if ox >= dims[0] or oy < 0 or oy >= ny or oz < 0 or oz >= nz:
+                    continue
+                other = (ox * ny + oy) * nz + oz
+                other_last = start[other + 1]
+                for a in range(first, last):
+                    b0 = a + 1 if offset == 0 else start[other]
+                    xa, ya, za = gathered[a, 0], gathered[a, 1], gathered[a, 2]
+                    for b in range(b0, other_last):
+                        d0 = gathered[b, 0] - xa
+                        d1 = gathered[b, 1] - ya
+                        d2 = gathered[b, 2] - za
+                        squared = d0 * d0 + d1 * d1 + d2 * d2
+                        if squared >= cutoff * cutoff * (1.0 + 1e-9):
+                            continue
+                        i, j = member[a], member[b]
+                        if j < i:
+                            i, j = j, i
+                        # the reference's gap: |x_j − x_i| − R_i − R_j with i < j
+                        e0 = position[j, 0] - position[i, 0]
+                        e1 = position[j, 1] - position[i, 1]
+                        e2 = position[j, 2] - position[i, 2]
+                        gap = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i] - radius[j]
+                        if gap < margin:
+                            if found == pair_lo.shape[0]:
+                                pair_lo = _grow(pair_lo, found + 1)
+                                pair_hi = _grow(pair_hi, found + 1)
+                            pair_lo[found] = i
+                            pair_hi[found] = j
+                            found += 1
+    # sphere pairs in key order: bucket by i (counting sort), sort the partners of each i
+    wall_count = 0
+    per_i = np.zeros(n + 1, dtype=np.int64)
+    for q in range(found):
+        per_i[pair_lo[q] + 1] += 1
+    for i in range(n):
+        per_i[i + 1] += per_i[i]
+    heights = np.empty((n, n_walls))
+    offsets = np.empty(n_walls)
+    for k in range(n_walls):
+        offsets[k] = (
+            wall_point[k, 0] * wall_normal[k, 0]
+            + wall_point[k, 1] * wall_normal[k, 1]
+            + wall_point[k, 2] * wall_normal[k, 2]
+        )
+    for i in range(n):
+        for k in range(n_walls):
+            height = (
+                position[i, 0] * wall_normal[k, 0]
+                + position[i, 1] * wall_normal[k, 1]
+                + position[i, 2] * wall_normal[k, 2]
+            ) - offsets[k]
+            heights[i, k] = height
+            if height - radius[i] < margin:
+                wall_count += 1
+    count = found + wall_count
+    cand_i = np.empty(count, dtype=np.int64)
+    cand_p = np.empty(count, dtype=np.int64)
+    key = np.empty(count, dtype=np.int64)
+    cursor = per_i[:-1].copy()
+    for q in range(found):
+        slot = cursor[pair_lo[q]]
+        cand_i[slot] = pair_lo[q]
+        cand_p[slot] = pair_hi[q]
+        cursor[pair_lo[q]] += 1
+    for i in range(n):
+        for a in range(per_i[i] + 1, per_i[i + 1]):  # insertion sort: few partners each
+            value = cand_p[a]
+            b = a - 1
+            while b >= per_i[i] and cand_p[b] > value:
+                cand_p[b + 1] = cand_p[b]
+                b -= 1
+            cand_p[b + 1] = value
+    slot = found
+    for i in range(n):
+        for k in range(n_walls):
+            if heights[i, k] - radius[i] < margin:
+                cand_i[slot] = i
+                cand_p[slot] = n + k
+                slot += 1
+    for c in range(count):
+        if c < found:
+            key[c] = cand_i[c] * n + cand_p[c]
+        else:
+            key[c] = n * n + cand_i[c] * n_walls + (cand_p[c] - n)
+    return cand_i, cand_p, key, found
+
+
+@njit(**_JIT)
+def carry_rows(old_key, old_history, old_touching, key, history, touching):
+    """fast.carry_history: the rows of touching contacts copied to the rebuilt list (``history``
+    and ``touching`` zero on entry) by merging the two sorted key arrays; returns the
+    tangential and rolling energy of touching contacts the new list does not hold."""
+    lost_t = 0.0
+    lost_r = 0.0
+    j = 0
+    size = key.shape[0]
+    for o in range(old_key.shape[0]):
+        if not old_touching[o]:
+            continue
+        wanted = old_key[o]
+        while j < size and key[j] < wanted:
+            j += 1
+        if j < size and key[j] == wanted:
+            touching[j] = True
+            for col in range(H_COLUMNS):
+                history[j, col] = old_history[o, col]
+        else:
+            lost_t += old_history[o, H_T_ENERGY]
+            lost_r += old_history[o, H_R_ENERGY]
+    return lost_t, lost_r

@@ -35,7 +35,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 # e below which a clamped contact must be overdamped: e_clamped(ζ = 1) = e^{-2}
 CLAMPED_RESTITUTION_AT_CRITICAL_DAMPING = math.exp(-2.0)
@@ -85,6 +84,8 @@ def _zeta_clamp_corrected_scalar(restitution: float) -> float:
         raise ValueError(f"restitution = {restitution!r}: must satisfy 0 < e <= 1")
     if restitution == 1.0:
         return 0.0
+    from scipy.optimize import brentq  # here: importing scipy.optimize takes ~0.4 s
+
     target = math.log(restitution)
     # ln e_clamped(ζ) = −ζ ω₀t_sep(ζ) decreases monotonically from 0 (ζ = 0) to −∞; for ζ >> 1,
     # e ≈ 1/(4ζ²), so ζ = 1/√e + 1 brackets the root.

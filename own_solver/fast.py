@@ -1,46 +1,52 @@
-"""The compiled fast path: one force evaluation as a numba loop over the neighbour list.
+"""The compiled fast path: the run loop's steps and the force evaluation as numba loops.
 
-This is the same physics as :func:`own_solver.interactions.evaluate` — which stays the readable
-reference, and whose functions (normal.py, tangential.py, rolling.py, geometry.py) each line
-below mirrors, in the same order of operations — written as one serial loop over candidate
-pairs, for scenarios without bonds and liquid bridges (:func:`covers`). A test holds the two to
-the same forces and torques to 1e-12 relative for the same state (tests/own_solver/test_fast.py).
+This is the same physics as :func:`own_solver.interactions.evaluate` and the step loop of
+:func:`own_solver.solver.run` — which stay the readable reference, and whose functions
+(normal.py, tangential.py, rolling.py, geometry.py, integrator.py, loads.py) each line of
+``_fast_kernel.py`` mirrors, in the same order of operations where that is cheap — for scenarios
+without bonds and liquid bridges (:func:`covers`). The deliberate differences are each one
+rounding: accelerations are force × inverse mass (not force / mass), a small twist angle's
+cos/sin are Taylor polynomials, per-sphere forces are summed straight into one accumulator, and
+the ledger's power sums run serially (numpy sums pairwise). Tests hold the two to the same
+forces and torques to 1e-12 relative for the same state, and to the same trajectory (~1e-14
+after 300 steps of a dense frictional packing) and ledger over a run
+(tests/own_solver/test_fast.py). Runs of the compiled path are bit-identical from run to run.
 
-Why a JIT earns its place (measured; docs in the report of the change): the numpy evaluation
-costs ~35 array passes over the candidates per step, each allocating its result, plus ~100 µs
-of Python per step; at N = 8000 that is 2.1e6 particle-steps/s against LIGGGHTS's 4.6e6. One
-compiled pass over the candidates touches each pair once and writes in place.
+Two entry points:
 
-Layout (no per-step allocation, no np.add.at, no Python loop over contacts):
+* :func:`evaluate` — a drop-in for ``interactions.evaluate`` (one force evaluation);
+* :class:`Driver` — what ``run(kernel="numba")`` uses: the whole velocity-Verlet step (half kick,
+  drift, skin check, contact forces, gravity and loads, global damping, closing half kick, the
+  ledger's power integrals) runs inside one compiled function for many steps, returning to
+  Python only to rebuild the neighbour list, to write an output row, to check the energy (every
+  100 steps, as the reference does) and to report progress.
 
-* The contact history is stored in arrays *aligned with the neighbour list* (one row per
-  candidate pair, :class:`AlignedHistory`). While the list lives, row c of the history is row c
-  of the list; when the list is rebuilt the history is carried over by key matching
-  (``np.searchsorted`` on the sorted pair keys, :func:`carry_history`), once per rebuild.
-* Forces and torques are summed per sphere serially, in candidate order, into two accumulators
-  (what the pair gives the partner, what it gives sphere i) — the order of the reference's
-  ``np.bincount`` sums, so the sums agree to round-off of the per-pair values.
-* Two history buffers are swapped every step (read old, write new); the per-sphere and
-  per-candidate outputs are buffers reused from step to step. An :class:`FastEvaluation`'s arrays
-  are therefore valid until the next :func:`evaluate` call — the run loop consumes them within
-  the step (the recorder copies what it keeps).
+Layout (no allocation per step, no Python per step):
 
-Compiled with ``cache=True``: the machine code is written next to this file (``__pycache__``),
+* The contact history is one array *aligned with the neighbour list* (:class:`AlignedHistory`,
+  row c = candidate c, 12 columns) plus a ``touching`` flag per candidate. Rows of candidates
+  that do not touch are zero, so a candidate that is not touching costs a distance test and
+  nothing else; the kernel updates rows in place. When the list is rebuilt the rows of touching
+  contacts are carried over by merging the sorted pair keys (:func:`carry_history`).
+* The list itself is built by a compiled cell grid (:func:`build_neighbour_list`), the same
+  candidates, in the same key order, as :func:`own_solver.neighbours.build_neighbour_list`.
+* Forces and torques are summed per sphere serially, in candidate order; per-sphere arrays are
+  reused from step to step (the contact accumulators are zeroed by the pass that consumes them).
+  The table values (fn, |ft|, the reported force) are computed only at output steps.
+
+Compiled with ``cache=True``: the machine code is written next to the kernel (``__pycache__``),
 so the many short ``python -m own_solver`` processes of the workbench load it instead of
-compiling (~1 s cold per process otherwise). numba is imported lazily, only when this path runs.
+compiling. numba is imported lazily, only when this path runs.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .neighbours import NeighbourList
 from .system import System
-
-_SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
 
 def available() -> bool:
@@ -61,184 +67,200 @@ def covers(system: System) -> str:
     return ""
 
 
+#: what Driver.advance returns with the step it stopped at (_fast_kernel.DONE, ...)
+DONE, REBUILD, NON_FINITE = 0, 1, 2
+
+
+def _kernels():
+    from . import _fast_kernel
+
+    return _fast_kernel
+
+
 # --------------------------------------------------------------------------------------------
 # history aligned with the neighbour list
+
+_H_COLUMNS = 12  # _fast_kernel.H_COLUMNS (not imported here: that would load numba)
 
 
 @dataclass
 class AlignedHistory:
-    """Per-candidate contact history, row c = candidate c of ``neighbours``."""
+    """Per-candidate contact history, row c = candidate c of ``neighbours``: ``rows`` (C, 12) =
+    normal (3), tangential spring force (3), k_t, rolling moment (3), tangential and rolling
+    spring energy; all zero where ``touching`` is False."""
 
     neighbours: NeighbourList
-    normal: np.ndarray  # (C, 3)
-    tangential_force: np.ndarray  # (C, 3)
-    tangential_stiffness: np.ndarray  # (C,)
-    rolling_moment: np.ndarray  # (C, 3)
+    rows: np.ndarray  # (C, 12)
     touching: np.ndarray  # (C,) bool
-    tangential_energy: np.ndarray  # (C,)
-    rolling_energy: np.ndarray  # (C,)
+
+    @property
+    def normal(self):
+        return self.rows[:, 0:3]
+
+    @property
+    def tangential_force(self):
+        return self.rows[:, 3:6]
+
+    @property
+    def tangential_stiffness(self):
+        return self.rows[:, 6]
+
+    @property
+    def rolling_moment(self):
+        return self.rows[:, 7:10]
+
+    @property
+    def tangential_energy(self):
+        return self.rows[:, 10]
+
+    @property
+    def rolling_energy(self):
+        return self.rows[:, 11]
 
 
 def _empty_aligned(neighbours: NeighbourList) -> AlignedHistory:
     c = neighbours.key.size
-    return AlignedHistory(
-        neighbours,
-        np.zeros((c, 3)),
-        np.zeros((c, 3)),
-        np.zeros(c),
-        np.zeros((c, 3)),
-        np.zeros(c, dtype=bool),
-        np.zeros(c),
-        np.zeros(c),
-    )
+    return AlignedHistory(neighbours, np.zeros((c, _H_COLUMNS)), np.zeros(c, dtype=bool))
 
 
 def carry_history(history: AlignedHistory, neighbours: NeighbourList):
     """The history of the old list carried to a rebuilt one by key matching (both sorted).
 
-    Returns (new history, tangential and rolling energy of touching contacts that the new list
-    no longer holds — they are deleted, as the reference deletes springs whose pair is gone)."""
-    old_keys, keys = history.neighbours.key, neighbours.key
+    Returns (new history, (tangential, rolling) energy of touching contacts that the new list no
+    longer holds — they are deleted, as the reference deletes springs whose pair is gone)."""
     carried = _empty_aligned(neighbours)
-    if old_keys.size == 0 or keys.size == 0:
-        lost = history.touching
-        return carried, (
-            float(history.tangential_energy[lost].sum()),
-            float(history.rolling_energy[lost].sum()),
-        )
-    index = np.minimum(np.searchsorted(old_keys, keys), old_keys.size - 1)
-    found = (old_keys[index] == keys) & history.touching[index]
-    rows = index[found]
-    for name in (
-        "normal",
-        "tangential_force",
-        "tangential_stiffness",
-        "rolling_moment",
-        "touching",
-        "tangential_energy",
-        "rolling_energy",
-    ):
-        getattr(carried, name)[found] = getattr(history, name)[rows]
-    kept = np.zeros(old_keys.size, dtype=bool)
-    kept[rows] = True
-    lost = history.touching & ~kept
-    return carried, (
-        float(history.tangential_energy[lost].sum()),
-        float(history.rolling_energy[lost].sum()),
+    lost = _kernels().carry_rows(
+        history.neighbours.key,
+        history.rows,
+        history.touching,
+        neighbours.key,
+        carried.rows,
+        carried.touching,
+    )
+    return carried, (float(lost[0]), float(lost[1]))
+
+
+def build_neighbour_list(
+    position, radius, wall_point, wall_normal, reach_m: float, skin_m: float
+) -> NeighbourList:
+    """neighbours.build_neighbour_list compiled (a cell grid instead of scipy's k-d tree): the
+    same candidates in the same (key) order."""
+    i, partner, key, pair_count = _kernels().build_candidates(
+        position, radius, wall_point, wall_normal, float(reach_m + skin_m)
+    )
+    return NeighbourList(
+        i=i,
+        partner=partner,
+        key=key,
+        pair_count=int(pair_count),
+        reference_position=position.copy(),
+        skin_m=float(skin_m),
+    )
+
+
+def _law(system: System) -> np.ndarray:
+    """The contact law as the kernel's float array (_fast_kernel.LAW_* order)."""
+    return np.array(
+        [
+            float(system.normal_model == "hooke"),
+            float(system.normal_stiffness),
+            float(system.tangential_stiffness),
+            float(system.zeta),
+            float(system.friction),
+            float(system.rolling_friction),
+            float(bool(system.tension_at_separation)),
+            float(bool(system.tangential_damping)),
+        ]
+    )
+
+
+def _bodies(system: System):
+    return (
+        system.radius,
+        system.body_inverse_radius,
+        system.body_inverse_mass,
+        system.body_true_inverse_mass,
+        system.body_normal_compliance,
+        system.body_shear_compliance,
+        system.wall_point,
+        system.wall_normal,
     )
 
 
 # --------------------------------------------------------------------------------------------
-# the kernel (compiled lazily on first use)
-
-_KERNEL = None
+# the evaluation as the run loop and the recorder see it
 
 
-def _kernel():
-    global _KERNEL
-    if _KERNEL is None:
-        from ._fast_kernel import pair_loop
+class _Candidates:
+    """Per-candidate table buffers (gap, fn, |ft|), grown when the list grows."""
 
-        _KERNEL = pair_loop
-    return _KERNEL
+    def __init__(self):
+        self.capacity = -1
 
-
-def fused_integrator():
-    """(kick_drift, accelerate_kick): the integrator's element-wise steps compiled, in place."""
-    from ._fast_kernel import accelerate_kick, kick_drift
-
-    return kick_drift, accelerate_kick
+    def fit(self, size: int):
+        if size > self.capacity:
+            self.capacity = int(size * 1.25) + 16
+            self.gap_buffer = np.zeros(self.capacity)
+            self.fn_buffer = np.zeros(self.capacity)
+            self.ft_buffer = np.zeros(self.capacity)
+        self.gap = self.gap_buffer[:size]
+        self.fn = self.fn_buffer[:size]
+        self.ft = self.ft_buffer[:size]
 
 
 class FastEvaluation:
-    """The same fields as :class:`own_solver.interactions.Evaluation` (duck-typed); the contacts
-    table fields are selected from the per-candidate arrays when asked for."""
+    """The fields of :class:`own_solver.interactions.Evaluation` the run loop and the recorder
+    read (duck-typed); the contacts table fields are selected from the per-candidate arrays when
+    asked for. Valid until the state it views is advanced."""
 
     bond_state = None
     bond_forces = None
     revealed = 0.0
 
-    def __init__(self, workspace, history, elastic, power, loss):
-        self.force = workspace.force
-        self.torque = workspace.torque
-        self.reported_force = workspace.reported
+    def __init__(self, force, torque, reported, history, candidates, elastic, power, loss):
+        self.force = force
+        self.torque = torque
+        self.reported_force = reported
         self.history = history
         self.elastic = elastic
         self.power = power
         self.loss = loss
-        self._workspace = workspace
-        self._live = None
-
-    def _select(self, array):
-        if self._live is None:
-            self._live = np.flatnonzero(self.history.touching)
-        return array[self._live]
+        self._candidates = candidates
+        self._live = np.flatnonzero(history.touching)
 
     @property
     def contact_i(self):
-        return self._select(self.history.neighbours.i)
+        return self.history.neighbours.i[self._live]
 
     @property
     def contact_partner(self):
-        return self._select(self.history.neighbours.partner)
+        return self.history.neighbours.partner[self._live]
 
     @property
     def overlap(self):
-        return -self._select(self._workspace.gap)
+        return -self._candidates.gap[self._live]
 
     @property
     def normal_force(self):
-        return self._select(self._workspace.fn_reported)
+        return self._candidates.fn[self._live]
 
     @property
     def tangential_force(self):
-        return self._select(self._workspace.ft_reported)
+        return self._candidates.ft[self._live]
 
     @property
     def capillary_force(self):
-        return np.zeros(self._live.size if self._live is not None else self.contact_i.size)
+        return np.zeros(self._live.size)
 
 
-class _Workspace:
-    """Buffers reused from step to step (resized when the neighbour list grows)."""
-
-    def __init__(self, n: int):
-        self.force, self.torque, self.reported = (np.zeros((n, 3)) for _ in range(3))
-        self.on_partner, self.on_i = np.zeros((n, 3)), np.zeros((n, 3))
-        self.torque_i, self.torque_p = np.zeros((n, 3)), np.zeros((n, 3))
-        self.reported_p, self.reported_i = np.zeros((n, 3)), np.zeros((n, 3))
-        self.sums = np.zeros(8)
-        self.capacity = -1
-        self.spare = None
-
-    def per_candidate(self, neighbours: NeighbourList):
-        c = neighbours.key.size
-        if c > self.capacity:
-            self.capacity = int(c * 1.25) + 16
-            self.gap_buffer = np.zeros(self.capacity)
-            self.fn_buffer = np.zeros(self.capacity)
-            self.ft_buffer = np.zeros(self.capacity)
-            self.spare = None
-        self.gap = self.gap_buffer[:c]
-        self.fn_reported = self.fn_buffer[:c]
-        self.ft_reported = self.ft_buffer[:c]
-
-
-def _spare_history(workspace: _Workspace, neighbours: NeighbourList, not_this: AlignedHistory):
-    """A history buffer for the new values, not the one being read (two are swapped)."""
-    spare = workspace.spare
-    if (
-        spare is None
-        or spare is not_this
-        or spare.neighbours is not neighbours
-        or spare.normal.shape[0] != neighbours.key.size
-    ):
-        spare = _empty_aligned(neighbours)
-    workspace.spare = not_this
-    return spare
-
-
-_WORKSPACES: dict[int, _Workspace] = {}
+def _elastic(sums):
+    return {
+        "normal": float(sums[0]),
+        "tangential": float(sums[1]),
+        "rolling": float(sums[2]),
+        "capillary": 0.0,
+        "bond": 0.0,
+    }
 
 
 def evaluate(
@@ -255,14 +277,10 @@ def evaluate(
 ) -> FastEvaluation:
     """Drop-in for :func:`own_solver.interactions.evaluate` (same arguments, same results to
     round-off) for the scenarios :func:`covers` accepts. ``history`` is an :class:`AlignedHistory`
-    or, on the first call, the reference's (empty) ``ContactHistory``."""
+    (updated in place and returned as the new history) or, on the first call, the reference's
+    (empty) ``ContactHistory``."""
     if covers(system):
         raise ValueError(f"the fast kernel does not cover this scenario: {covers(system)}")
-    workspace = _WORKSPACES.get(id(system))
-    if workspace is None or workspace.force.shape[0] != system.n_spheres:
-        workspace = _Workspace(system.n_spheres)
-        _WORKSPACES.clear()  # one run at a time per process keeps its buffers
-        _WORKSPACES[id(system)] = workspace
     deleted_t = deleted_r = 0.0
     if not isinstance(history, AlignedHistory):
         if history.key.size:
@@ -270,69 +288,184 @@ def evaluate(
         history = _empty_aligned(neighbours)
     elif history.neighbours is not neighbours:
         history, (deleted_t, deleted_r) = carry_history(history, neighbours)
-    workspace.per_candidate(neighbours)
-    new = _spare_history(workspace, neighbours, history)
-    _kernel()(
-        neighbours.i,
-        neighbours.partner,
-        np.int64(neighbours.pair_count),
-        position,
-        velocity_half,
-        spin_half,
-        velocity_pred,
-        spin_pred,
-        system.radius,
-        system.body_inverse_radius,
-        system.body_inverse_mass,
-        system.body_true_inverse_mass,
-        system.body_normal_compliance,
-        system.body_shear_compliance,
-        system.wall_point,
-        system.wall_normal,
-        np.int64(system.normal_model == "hooke"),
-        float(system.normal_stiffness),
-        float(system.tangential_stiffness),
-        float(system.zeta),
-        float(system.friction),
-        float(system.rolling_friction),
-        bool(system.tension_at_separation),
-        bool(system.tangential_damping),
-        float(dt),
-        history.normal,
-        history.tangential_force,
-        history.tangential_stiffness,
-        history.rolling_moment,
-        history.touching,
-        history.tangential_energy,
-        history.rolling_energy,
-        new.normal,
-        new.tangential_force,
-        new.tangential_stiffness,
-        new.rolling_moment,
-        new.touching,
-        new.tangential_energy,
-        new.rolling_energy,
-        workspace.gap,
-        workspace.fn_reported,
-        workspace.ft_reported,
-        workspace.on_partner,
-        workspace.on_i,
-        workspace.torque_i,
-        workspace.torque_p,
-        workspace.reported_p,
-        workspace.reported_i,
-        workspace.force,
-        workspace.torque,
-        workspace.reported,
-        workspace.sums,
-    )
-    s = workspace.sums
-    elastic = {"normal": s[0], "tangential": s[1], "rolling": s[2], "capillary": 0.0, "bond": 0.0}
-    power = {"contact_damping": s[3], "friction": s[4]}
+    n = system.n_spheres
+    force, torque, reported = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    candidates = _Candidates()
+    candidates.fit(neighbours.key.size)
+    sums = np.zeros(8)
+    _kernels().contact_forces(
+        neighbours.i, neighbours.partner, np.int64(neighbours.pair_count),
+        np.ascontiguousarray(position, dtype=np.float64),
+        np.ascontiguousarray(velocity_half, dtype=np.float64),
+        np.ascontiguousarray(velocity_pred, dtype=np.float64),
+        np.ascontiguousarray(spin_half, dtype=np.float64),
+        np.ascontiguousarray(spin_pred, dtype=np.float64),
+        False, 0.0, float(dt), *_bodies(system), _law(system),
+        history.rows, history.touching, force, torque,
+        True, candidates.gap, candidates.fn, candidates.ft, reported, sums,
+    )  # fmt: skip
+    power = {"contact_damping": float(sums[3]), "friction": float(sums[4])}
     loss = {
-        "friction": s[5] + deleted_t,
-        "rolling": s[6] + deleted_r,
+        "friction": float(sums[5]) + deleted_t,
+        "rolling": float(sums[6]) + deleted_r,
         "capillary": 0.0,
         "bond_breakage": 0.0,
     }
-    return FastEvaluation(workspace, new, elastic, power, loss)
+    return FastEvaluation(force, torque, reported, history, candidates, _elastic(sums), power, loss)
+
+
+# --------------------------------------------------------------------------------------------
+# the compiled step loop
+
+
+class Driver:
+    """The state of a compiled run and the steps that advance it (solver.run, kernel="numba").
+
+    ``position``, ``velocity``, ``spin`` (and ``acc``, ``ang``) start as copies of the given
+    arrays and are advanced in place; between calls of :meth:`advance` they hold the state after
+    a whole step, as in the reference loop."""
+
+    def __init__(
+        self, system: System, position, velocity, spin, dt: float, skin_m: float, reach_m: float
+    ):
+        if covers(system):
+            raise ValueError(f"the fast kernel does not cover this scenario: {covers(system)}")
+        k = self._k = _kernels()
+        n = system.n_spheres
+        self.system = system
+        self.dt = float(dt)
+        self.position, self.velocity, self.spin = (
+            np.array(a, dtype=np.float64, order="C") for a in (position, velocity, spin)
+        )
+        self.acc, self.ang = np.zeros((n, 3)), np.zeros((n, 3))
+        self.force, self.torque, self.reported = (np.zeros((n, 3)) for _ in range(3))
+        self._body_views = _bodies(system)
+        self.applied = np.zeros((n, 3))
+        self.gravity = np.ascontiguousarray(system.gravity, dtype=np.float64)
+        self.fixed = np.ascontiguousarray(system.fixed, dtype=bool)
+        # zero for fixed spheres (kick_plain relies on it; kick tests ``fixed``)
+        self.inverse_mass = np.where(self.fixed, 0.0, 1.0 / system.inertial_mass)
+        self.inverse_inertia = np.where(self.fixed, 0.0, 1.0 / system.inertial_inertia)
+        self.law = _law(system)
+        self.sums, self.out, self.ledger = np.zeros(8), np.zeros(4), np.zeros(k.L_SIZE)
+        self.skin_m, self.reach_m = float(skin_m), float(reach_m)
+        self.rebuild_squared = (0.5 * self.skin_m) ** 2
+        self.candidates = _Candidates()
+        self.neighbours = self._build()
+        self.history = _empty_aligned(self.neighbours)
+        self.candidates.fit(self.neighbours.key.size)
+        self.drifted = False
+        self.rebuilds = 0
+        loads = system.loads
+        self._loads = (
+            np.ascontiguousarray(loads.sphere, dtype=np.int64),
+            np.ascontiguousarray(loads.direction, dtype=np.float64).reshape(-1, 3),
+            np.ascontiguousarray(np.atleast_2d(loads.times_s), dtype=np.float64),
+            np.ascontiguousarray(np.atleast_2d(loads.forces_N), dtype=np.float64),
+            np.ascontiguousarray(loads.count, dtype=np.int64),
+        )
+
+    def _build(self) -> NeighbourList:
+        s = self.system
+        return build_neighbour_list(
+            self.position, s.radius, s.wall_point, s.wall_normal, self.reach_m, self.skin_m
+        )
+
+    def rebuild(self):
+        """A new neighbour list for the current positions, the history carried over (the
+        energy of springs it drops goes into the next step's losses)."""
+        neighbours = self._build()
+        self.history, (lost_t, lost_r) = carry_history(self.history, neighbours)
+        self.ledger[self._k.L_PENDING_T] += lost_t
+        self.ledger[self._k.L_PENDING_R] += lost_r
+        self.neighbours = neighbours
+        self.candidates.fit(neighbours.key.size)
+        self.rebuilds += 1
+
+    def initial(self) -> FastEvaluation:
+        """The evaluation at t = 0 (dt = 0, velocities as given), the accelerations from it and
+        the powers the ledger's first trapezoid starts from; loads numba's compiled code."""
+        k, s, nb = self._k, self.system, self.neighbours
+        if self.system.loads.sphere.size:
+            k.applied_forces(0.0, *self._loads, self.applied)
+        k.contact_forces(
+            nb.i, nb.partner, nb.pair_count, self.position, self.velocity, self.acc, self.spin,
+            self.ang, True, 0.0, 0.0, *self._body_views, self.law, self.history.rows,
+            self.history.touching, self.force, self.torque, True, self.candidates.gap,
+            self.candidates.fn, self.candidates.ft, self.reported, self.sums,
+        )  # fmt: skip
+        force, torque = self.force.copy(), self.torque.copy()
+        k.kick(
+            0.0, 0.0, False, self.position, self.velocity, self.spin, self.acc, self.ang,
+            self.force, self.torque, s.mass, self.gravity, self.applied,
+            bool(s.loads.sphere.size), s.inertial_mass, s.inertial_inertia, self.inverse_mass,
+            self.inverse_inertia, self.fixed,
+            float(s.local_damping), float(s.viscous_damping), nb.reference_position, self.out,
+        )  # fmt: skip
+        ledger = self.ledger
+        ledger[k.L_P_DAMPING], ledger[k.L_P_FRICTION] = self.sums[3], self.sums[4]
+        ledger[k.L_P_GLOBAL], ledger[k.L_P_EXTERNAL] = -self.out[0], self.out[1]
+        ledger[k.L_E_NORMAL : k.L_E_ROLLING + 1] = self.sums[0:3]
+        power = {
+            "contact_damping": float(self.sums[3]),
+            "friction": float(self.sums[4]),
+            "global_damping": float(-self.out[0]),
+            "external": float(self.out[1]),
+        }
+        loss = {"friction": 0.0, "rolling": 0.0, "capillary": 0.0, "bond_breakage": 0.0}
+        evaluation = FastEvaluation(
+            force, torque, self.reported, self.history, self.candidates,
+            _elastic(self.sums), power, loss,
+        )  # fmt: skip
+        # load the remaining compiled functions now (nothing is advanced), not inside wall_s
+        self.advance(1, 0, -1)
+        carry_history(self.history, self.neighbours)
+        return evaluation
+
+    def advance(self, first_step: int, last_step: int, report_step: int):
+        """Steps first_step..last_step; returns (step, code) as _fast_kernel.advance. On
+        REBUILD the positions of ``step`` are drifted: call :meth:`rebuild`, then advance again
+        from ``step``."""
+        k, s, nb = self._k, self.system, self.neighbours
+        step, code = k.advance(
+            first_step, last_step, report_step, self.drifted, self.dt,
+            self.rebuild_squared, nb.i, nb.partner, nb.pair_count, nb.reference_position,
+            self.position, self.velocity, self.spin, self.acc, self.ang, *self._body_views,
+            self.law,
+            s.inertial_mass, s.inertial_inertia, self.inverse_mass, self.inverse_inertia,
+            self.fixed, s.mass, self.gravity, *self._loads,
+            self.applied, float(s.local_damping), float(s.viscous_damping), self.history.rows,
+            self.history.touching, self.force, self.torque, self.candidates.gap,
+            self.candidates.fn, self.candidates.ft, self.reported, self.sums, self.out,
+            self.ledger,
+        )  # fmt: skip
+        self.drifted = code == k.REBUILD
+        return int(step), int(code)
+
+    def evaluation(self) -> FastEvaluation:
+        """The contacts of the last step (its table values if it was the report step)."""
+        return FastEvaluation(
+            None, None, self.reported, self.history, self.candidates,
+            self.elastic(), None, None,
+        )  # fmt: skip
+
+    def elastic(self) -> dict:
+        k = self._k
+        return _elastic(self.ledger[k.L_E_NORMAL : k.L_E_ROLLING + 1])
+
+    def dissipated(self) -> dict:
+        k, ledger = self._k, self.ledger
+        return {
+            "contact_damping": float(ledger[k.L_CONTACT_DAMPING]),
+            "friction": float(ledger[k.L_FRICTION]),
+            "rolling": float(ledger[k.L_ROLLING]),
+            "global_damping": float(ledger[k.L_GLOBAL]),
+            "bond_breakage": 0.0,
+            "capillary": 0.0,
+        }
+
+    def external_work(self) -> float:
+        return float(self.ledger[self._k.L_EXTERNAL_WORK])
+
+    def supplied_work(self) -> float:
+        return float(self.ledger[self._k.L_SUPPLIED])

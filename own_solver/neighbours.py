@@ -20,7 +20,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .geometry import dot, norm
 
@@ -58,6 +57,8 @@ def build_neighbour_list(
     n, n_walls = position.shape[0], wall_point.shape[0]
     margin = reach_m + skin_m
     if n > 1:
+        from scipy.spatial import cKDTree  # here: the compiled path does not need scipy
+
         tree = cKDTree(position)
         pairs = tree.query_pairs(r=2.0 * float(radius.max()) + margin, output_type="ndarray")
         if pairs.size:

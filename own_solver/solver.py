@@ -88,9 +88,10 @@ ENERGY_COLUMNS = (
 )
 GROWTH_FACTOR = 10.0
 KERNELS = ("auto", "numpy", "numba")
-#: kernel="auto" takes the compiled path from this much work on (spheres x steps): loading numba
-#: and the cached kernels costs ~0.5-1 s per process, which the compiled loop (~0.75 µs less per
-#: particle-step) wins back from about 1.3e6 particle-steps; below, the numpy reference runs.
+#: kernel="auto" takes the compiled path from this much work on (spheres x steps): importing
+#: numba and loading the cached kernels costs ~0.4 s per process, which the compiled loop
+#: (0.03-0.04 µs per particle-step against the reference's 0.17-0.5 µs) wins back from about
+#: 1-3e6 particle-steps; below, the numpy reference runs.
 AUTO_NUMBA_MIN_PARTICLE_STEPS = 2_000_000
 
 
@@ -244,8 +245,9 @@ def _check_run_arguments(dt_s, duration_s, output_every, skin_m):
 
 
 def choose_kernel(kernel: str, system: System, n_steps: int) -> str:
-    """The force evaluation a run uses: ``"numpy"`` (interactions.evaluate, the reference, every
-    scenario) or ``"numba"`` (fast.evaluate: no bonds, no liquid bridges). ``"auto"`` takes numba
+    """The step loop a run uses: ``"numpy"`` (this module's loop over interactions.evaluate, the
+    reference, every scenario) or ``"numba"`` (the steps compiled, fast.Driver: no bonds, no
+    liquid bridges). ``"auto"`` takes numba
     when it is installed, covers the scenario and the run has at least
     ``AUTO_NUMBA_MIN_PARTICLE_STEPS`` sphere-steps; asking for ``"numba"`` where it cannot run
     is an error."""
@@ -280,9 +282,10 @@ def run(
     ``output_every`` steps and at the end. ``max_overlap_m`` is passed to
     :func:`critical_time_step`; ``skin_m`` is the Verlet skin (default 0.2 × the mean radius);
     ``progress(step, n_steps, t_s)`` is called about a hundred times if given. ``kernel``
-    chooses the force evaluation (:func:`choose_kernel`): ``"numpy"`` the readable reference,
-    ``"numba"`` the compiled loop (the same forces to round-off), ``"auto"`` numba where it
-    covers the scenario and the run is long enough to repay loading it."""
+    chooses the step loop (:func:`choose_kernel`): ``"numpy"`` the readable reference,
+    ``"numba"`` the compiled loop (the same forces, trajectory and ledger to round-off),
+    ``"auto"`` numba where it covers the scenario and the run is long enough to repay loading
+    it."""
     _check_run_arguments(dt_s, duration_s, output_every, skin_m)
     dt = float(dt_s)
     estimate = critical_time_step(model, max_overlap_m)
@@ -291,9 +294,11 @@ def run(
     system = build_system(model)
     n_steps = int(math.ceil(float(duration_s) / dt - 1e-9)) if duration_s > 0 else 0
     kernel = choose_kernel(kernel, system, n_steps)
-    evaluate = fast.evaluate if kernel == "numba" else evaluate_reference
     skin = 0.2 * float(np.mean(system.radius)) if skin_m is None else float(skin_m)
     reach = system.rupture_distance
+    if kernel == "numba":
+        return _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, progress)
+    evaluate = evaluate_reference
 
     spheres = model.spheres
     position = spheres.position_m.copy()
@@ -399,36 +404,14 @@ def run(
         )
         raise InstabilityError(reason, t, result)
 
-    fused = fast.fused_integrator() if kernel == "numba" else None
-    if fused is not None:
-        # the compiled path also runs the integrator's element-wise steps as two in-place
-        # passes (the same arithmetic as integrator.py; buffers reused from step to step)
-        v_half, w_half, v_pred, w_pred = (np.empty_like(velocity) for _ in range(4))
-        kick_drift, accelerate_kick = fused
-        # load (or compile) both now, on copies, so that wall_s is stepping time only
-        kick_drift(
-            position.copy(), velocity, spin, acc, ang, dt, neighbours.reference_position,
-            *(np.empty_like(velocity) for _ in range(4)),
-        )  # fmt: skip
-        accelerate_kick(
-            force, torque, system.inertial_mass, system.inertial_inertia, system.fixed,
-            velocity, spin, dt, acc.copy(), ang.copy(), velocity.copy(), spin.copy(),
-        )  # fmt: skip
     started = time.perf_counter()
     for step in range(1, n_steps + 1):
         t = step * dt
-        if fused is not None:
-            moved = kick_drift(
-                position, velocity, spin, acc, ang, dt, neighbours.reference_position,
-                v_half, w_half, v_pred, w_pred,
-            )  # fmt: skip
-            rebuild = moved > (0.5 * neighbours.skin_m) ** 2
-        else:
-            v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
-            position = drift(position, v_half, dt)
-            v_pred = predicted_velocity(v_half, acc, dt)
-            w_pred = predicted_velocity(w_half, ang, dt)
-            rebuild = needs_rebuild(position, neighbours)
+        v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
+        position = drift(position, v_half, dt)
+        v_pred = predicted_velocity(v_half, acc, dt)
+        w_pred = predicted_velocity(w_half, ang, dt)
+        rebuild = needs_rebuild(position, neighbours)
         if rebuild:
             neighbours = build_neighbour_list(
                 position, system.radius, system.wall_point, system.wall_normal, reach, skin
@@ -446,15 +429,9 @@ def run(
             dt,
         )
         force, torque, damp_f, damp_t, applied = total(evaluation, t, v_pred, w_pred)
-        if fused is not None:
-            accelerate_kick(
-                force, torque, system.inertial_mass, system.inertial_inertia, system.fixed,
-                v_half, w_half, dt, acc, ang, velocity, spin,
-            )  # fmt: skip
-        else:
-            acc = acceleration(force, system.inertial_mass, system.fixed)
-            ang = acceleration(torque, system.inertial_inertia, system.fixed)
-            velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)
+        acc = acceleration(force, system.inertial_mass, system.fixed)
+        ang = acceleration(torque, system.inertial_inertia, system.fixed)
+        velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)
 
         if not math.isfinite(float(position.sum() + velocity.sum() + spin.sum())):
             stop("non-finite position or velocity", t_sound)
@@ -496,3 +473,123 @@ def run(
     wall = time.perf_counter() - started
     particles, contacts, bonds, energy = recorder.tables()
     return Result(particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall, kernel)
+
+
+def _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, progress) -> Result:
+    """run(kernel="numba"): the reference loop's steps compiled (:class:`fast.Driver`), the
+    bookkeeping here the same as in :func:`run` — output rows, the energy ledger and the
+    blow-up test every 100 steps and at every output step, progress — done at the steps where
+    the compiled loop returns (those, and neighbour-list rebuilds)."""
+    spheres = model.spheres
+    driver = fast.Driver(
+        system,
+        spheres.position_m,
+        spheres.velocity_m_s,
+        spheres.angular_velocity_rad_s,
+        dt,
+        skin,
+        system.rupture_distance,
+    )
+    position, velocity, spin = driver.position, driver.velocity, driver.spin  # advanced in place
+    evaluation = driver.initial()
+    recorder = _Recorder(system)
+
+    def ledger(t, elastic, dissipated, external_work):
+        kinetic = kinetic_energy(system.inertial_mass, velocity)
+        rotational = rotational_energy(system.inertial_inertia, spin)
+        potential = potential_energy(system.mass, system.gravity, position)
+        stored = sum(elastic.values())
+        lost = sum(dissipated.values())
+        return (
+            t,
+            kinetic,
+            rotational,
+            potential,
+            stored,
+            lost,
+            external_work,
+            kinetic + rotational + potential + stored + lost - external_work,
+            *(elastic[name] for name in ELASTIC_TERMS),
+            *(dissipated[name] for name in DISSIPATED_TERMS),
+        )
+
+    first = ledger(0.0, evaluation.elastic, dict.fromkeys(DISSIPATED_TERMS, 0.0), 0.0)
+    initial_total = first[7]
+    potential0 = first[3]
+    given0 = first[1] + first[2] + max(first[4], 0.0)
+
+    def with_balance(row):
+        row = list(row)
+        row[7] = row[7] - initial_total
+        return tuple(row)
+
+    recorder.record(0.0, position, velocity, spin, evaluation, with_balance(first))
+    t_sound = 0.0
+    report_every = max(1, n_steps // 100)
+
+    def stop(reason, t):
+        particles, contacts, bonds, energy = recorder.tables()
+        result = Result(
+            particles,
+            contacts,
+            bonds,
+            energy,
+            dt,
+            n_steps,
+            estimate,
+            "unstable",
+            reason,
+            time.perf_counter() - started,
+            "numba",
+        )
+        raise InstabilityError(reason, t, result)
+
+    def next_stop(step):
+        """The first step after ``step`` with Python work: output, ledger check, progress."""
+        candidates = [n_steps, (step // output_every + 1) * output_every, (step // 100 + 1) * 100]
+        if progress is not None:
+            candidates.append((step // report_every + 1) * report_every)
+        return min(candidates)
+
+    started = time.perf_counter()
+    step = 0
+    while step < n_steps:
+        target = next_stop(step)
+        output = target % output_every == 0 or target == n_steps
+        reached, code = driver.advance(step + 1, target, target if output else -1)
+        while code == fast.REBUILD:
+            if not np.isfinite(position).all():
+                stop("non-finite position or velocity", t_sound)
+            driver.rebuild()
+            reached, code = driver.advance(reached, target, target if output else -1)
+        if code == fast.NON_FINITE:
+            stop("non-finite position or velocity", t_sound)
+        step = target
+        t = step * dt
+        if output or step % 100 == 0:
+            elastic = driver.elastic()
+            row = ledger(t, elastic, driver.dissipated(), driver.external_work())
+            mechanical = row[1] + row[2] + sum(max(value, 0.0) for value in elastic.values())
+            given = (
+                given0
+                + driver.supplied_work()
+                + max(potential0 - row[3], 0.0)
+                + max(-elastic["capillary"], 0.0)
+            )
+            if mechanical > GROWTH_FACTOR * given and mechanical > 0.0:
+                stop(
+                    f"mechanical energy {mechanical:.3g} J exceeds {GROWTH_FACTOR:g} x "
+                    "the energy supplied "
+                    f"({given:.3g} J)",
+                    t_sound,
+                )
+            t_sound = t
+            if output:
+                recorder.record(t, position, velocity, spin, driver.evaluation(), with_balance(row))
+        if progress is not None and (step % report_every == 0 or step == n_steps):
+            progress(step, n_steps, t)
+    wall = time.perf_counter() - started
+    particles, contacts, bonds, energy = recorder.tables()
+    return Result(
+        particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall, "numba"
+    )

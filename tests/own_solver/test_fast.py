@@ -1,6 +1,8 @@
 """The compiled kernel (own_solver.fast, numba) against the numpy reference
-(own_solver.interactions.evaluate): the same forces and torques for the same state, the same
-history carried across neighbour-list rebuilds, and the same settled bed."""
+(own_solver.interactions.evaluate, solver.run's loop): the same forces and torques for the same
+state, the same history carried across neighbour-list rebuilds, the same neighbour list, the
+same loads, the same trajectory and ledger over a run, the same blow-up, and the same settled
+bed."""
 
 import math
 
@@ -12,6 +14,7 @@ import own_solver as dem
 from own_solver import fast
 from own_solver.interactions import empty_history
 from own_solver.interactions import evaluate as evaluate_reference
+from own_solver.loads import load_forces
 from own_solver.neighbours import build_neighbour_list
 from own_solver.system import build_system
 
@@ -209,3 +212,148 @@ def test_kernel_choice_is_explicit():
     with pytest.raises(dem.ModelError, match="bonds"):
         dem.solver.choose_kernel("numba", build_system(bonded), 10_000)
     assert dem.solver.choose_kernel("auto", build_system(bonded), 10**9) == "numpy"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_compiled_neighbour_list_is_the_reference_one(seed):
+    rng = np.random.default_rng(seed)
+    count = (1, 2, 40, 600)[seed % 4] if seed else 600
+    model = dense_packing(seed, LAWS["hertz clamped"], count=max(count, 8))
+    system = build_system(model)
+    position = model.spheres.position_m.copy()
+    if seed == 1:  # a sparse cloud: a few far-away spheres (the grid coarsens)
+        position[:3] += rng.uniform(-1.0, 1.0, (3, 3))
+        position[:3, 2] = np.abs(position[:3, 2]) + 1.0
+    for skin in (0.05 * RADIUS, 0.3 * RADIUS, 3 * RADIUS):
+        ref = build_neighbour_list(
+            position, system.radius, system.wall_point, system.wall_normal, 0.0, skin
+        )
+        got = fast.build_neighbour_list(
+            position, system.radius, system.wall_point, system.wall_normal, 0.0, skin
+        )
+        assert ref.pair_count == got.pair_count
+        for name in ("i", "partner", "key"):
+            assert np.array_equal(getattr(ref, name), getattr(got, name)), (skin, name)
+    one = fast.build_neighbour_list(
+        position[:1], system.radius[:1], system.wall_point, system.wall_normal, 0.0, RADIUS
+    )
+    assert one.pair_count == 0 and np.all(one.partner >= 1)
+
+
+def test_the_compiled_loads_are_the_reference_ones():
+    from own_solver import _fast_kernel
+
+    loads = (
+        dem.Load(sphere=0, direction=(1, 0, 0), times_s=(0.0, 1e-3, 2e-3), forces_N=(0, 2, 2)),
+        dem.Load(sphere=2, direction=(0, 1, 1), times_s=(5e-4,), forces_N=(0.3,)),
+        dem.Load(sphere=0, direction=(0, 0, -1), times_s=(1e-3, 3e-3), forces_N=(1.0, -1.0)),
+    )
+    model = dataclasses_replace(dense_packing(0, LAWS["hertz clamped"], count=10), loads=loads)
+    table = build_system(model).loads
+    applied = np.zeros((10, 3))
+    for t in (-1.0, 0.0, 2e-4, 1e-3, 1.5e-3, 2e-3, 2.5e-3, 4e-3, 1.0):
+        _fast_kernel.applied_forces(
+            t, table.sphere, table.direction, table.times_s, table.forces_N, table.count, applied
+        )
+        np.testing.assert_allclose(applied, load_forces(table, t, 10), rtol=1e-15, atol=0)
+
+
+def dataclasses_replace(model, **changes):
+    import dataclasses
+
+    return dataclasses.replace(model, **changes)
+
+
+def busy_model(seed=4, count=120):
+    """A dense frictional packing (rolling resistance, a fixed sphere, a compliant tilted wall)
+    with everything the compiled loop covers: gravity, piecewise-linear loads, Cundall and
+    viscous global damping."""
+    model = dense_packing(seed, LAWS["hertz clamped"], count=count)
+    loads = (
+        dem.Load(sphere=3, direction=(1, 0, 0), times_s=(0.0, 2e-4), forces_N=(0.0, 2e-3)),
+        dem.Load(sphere=3, direction=(0, 1, 0), times_s=(1e-4,), forces_N=(1e-3,)),
+        dem.Load(sphere=11, direction=(0, 0, -1), times_s=(0.0, 1e-4), forces_N=(0.0, 5e-3)),
+    )
+    return dataclasses_replace(
+        model,
+        loads=loads,
+        gravity_m_s2=(0.0, -2.0, -9.81),
+        global_damping=dem.GlobalDamping(local=0.05, viscous_1_s=20.0),
+    )
+
+
+@pytest.mark.parametrize("extras", [True, False], ids=["loads and damping", "gravity only"])
+def test_the_compiled_loop_follows_the_reference_loop(extras, measured):
+    """run(kernel="numba") — the steps compiled — against run(kernel="numpy") on a dense
+    frictional packing, with rebuilds of the neighbour list every few steps: the same
+    trajectory (to round-off grown over the steps) and the same ledger. Without loads and
+    global damping the compiled loop takes its branch-free kick (kick_plain)."""
+    model = busy_model() if extras else dense_packing(4, LAWS["hertz clamped"], count=120)
+    dt = 0.2 * dem.critical_time_step(model).dt_crit_s
+    runs = {
+        kernel: dem.run(model, dt, 300 * dt, output_every=50, skin_m=0.02 * RADIUS, kernel=kernel)
+        for kernel in ("numpy", "numba")
+    }
+    ref, got = runs["numpy"], runs["numba"]
+    assert got.kernel == "numba" and ref.kernel == "numpy"
+    assert list(got.particles.columns) == list(ref.particles.columns)
+    assert list(got.energy.columns) == list(ref.energy.columns)
+    assert np.array_equal(got.particles[["t_s", "id"]], ref.particles[["t_s", "id"]])
+    worst = {}
+    for columns in (("x_m", "y_m", "z_m"), ("vx_m_s", "vy_m_s", "vz_m_s"),
+                    ("wx_rad_s", "wy_rad_s", "wz_rad_s"), ("fx_N", "fy_N", "fz_N")):  # fmt: skip
+        a, b = got.particles[list(columns)].to_numpy(), ref.particles[list(columns)].to_numpy()
+        if columns[0] == "x_m":  # positions: relative to the displacement
+            a, b = a - model.spheres.position_m[0], b - model.spheres.position_m[0]
+            a = a - np.tile(model.spheres.position_m - model.spheres.position_m[0], (7, 1))
+            b = b - np.tile(model.spheres.position_m - model.spheres.position_m[0], (7, 1))
+        worst[columns[0]] = relative_difference(a, b)
+        assert worst[columns[0]] <= 1e-11, (columns, worst)
+    # the contacts table: the same pairs at every output step, the same values
+    assert np.array_equal(got.contacts[["t_s", "i", "j"]], ref.contacts[["t_s", "i", "j"]])
+    assert len(ref.contacts) > 100
+    for column in ("overlap_m", "fn_N", "ft_N"):
+        a, b = got.contacts[column].to_numpy(), ref.contacts[column].to_numpy()
+        assert relative_difference(a, b) <= 1e-7, column
+    # the ledger: every column close, relative to the energy that went through the system
+    scale = float(ref.energy[["kinetic_J", "dissipated_J", "external_work_J"]].abs().max().max())
+    for column in ref.energy.columns[1:]:
+        difference = float(np.max(np.abs(got.energy[column] - ref.energy[column])))
+        assert difference <= 1e-9 * scale, (column, difference, scale)
+    exercised = ("dissipated_friction_J", "dissipated_rolling_J", "elastic_rolling_J")
+    if extras:
+        exercised += ("dissipated_global_damping_J", "external_work_J")
+    for column in exercised:
+        assert abs(ref.energy[column].iloc[-1]) > 1e-10 * scale, column  # exercised
+    assert abs(got.energy.balance_error_J.iloc[-1]) < 0.05 * scale
+    measured(f"max rel. difference numba vs numpy run, x (extras {extras})", worst["x_m"], 0.0)
+    measured(f"max rel. difference numba vs numpy run, v (extras {extras})", worst["vx_m_s"], 0.0)
+
+
+def test_the_compiled_loop_stops_a_blow_up_like_the_reference():
+    model = busy_model(count=60)
+    dt = 2 * dem.critical_time_step(model).dt_crit_s
+    errors = {}
+    for kernel in ("numpy", "numba"):
+        with pytest.raises(dem.InstabilityError) as caught:
+            dem.run(model, dt, 400 * dt, output_every=10, force_dt=True, kernel=kernel)
+        errors[kernel] = caught.value
+    assert errors["numba"].t_s == pytest.approx(errors["numpy"].t_s, rel=1e-12)
+    assert errors["numba"].reason.split()[:2] == errors["numpy"].reason.split()[:2]
+    assert len(errors["numba"].result.energy) == len(errors["numpy"].result.energy)
+
+
+def test_the_compiled_loop_reports_progress_and_stops_where_asked():
+    model = settling_model(count=64)
+    calls = []
+    result = dem.run(model, 1e-5, 0.00333, output_every=7, kernel="numba",
+                     progress=lambda *a: calls.append(a))  # fmt: skip
+    assert result.n_steps == 333
+    steps = sorted(set(result.particles.t_s.round(12)))
+    assert len(steps) == 1 + 333 // 7 + 1  # t = 0, every 7 steps, the last step
+    reference_calls = []
+    reference = dem.run(model, 1e-5, 0.00333, output_every=7, kernel="numpy",
+                        progress=lambda *a: reference_calls.append(a))  # fmt: skip
+    assert calls == reference_calls and calls[-1][0] == 333
+    np.testing.assert_allclose(result.energy.to_numpy(), reference.energy.to_numpy(),
+                               rtol=1e-8, atol=1e-15)  # fmt: skip
