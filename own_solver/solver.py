@@ -225,6 +225,80 @@ class _Recorder:
         return particles, contacts, bonds, energy
 
 
+class _Watch:
+    """The bookkeeping both step loops share: the ledger's balance relative to t = 0, and the
+    blow-up test. Passive contacts and bonds cannot create energy, so the mechanical energy
+    (kinetic + rotational + stored) may exceed what was given (initial kinetic and stored
+    energy, work of the loads, potential energy released, energy uncovered by breaking bonds,
+    capillary energy) only by a blow-up; beyond GROWTH_FACTOR times it the run stops at the
+    last sound output time."""
+
+    def __init__(self, first_row, recorder, dt, n_steps, estimate, kernel):
+        self.initial_total = first_row[7]
+        self.potential0 = first_row[3]
+        self.given0 = first_row[1] + first_row[2] + max(first_row[4], 0.0)
+        self.recorder, self.dt, self.n_steps = recorder, dt, n_steps
+        self.estimate, self.kernel = estimate, kernel
+        self.started = time.perf_counter()
+        self.t_sound = 0.0
+
+    def balanced(self, row):
+        """The ledger row with its balance error relative to the start."""
+        row = list(row)
+        row[7] = row[7] - self.initial_total
+        return tuple(row)
+
+    def stop(self, reason):
+        particles, contacts, bonds, energy = self.recorder.tables()
+        result = Result(
+            particles,
+            contacts,
+            bonds,
+            energy,
+            self.dt,
+            self.n_steps,
+            self.estimate,
+            "unstable",
+            reason,
+            time.perf_counter() - self.started,
+            self.kernel,
+        )
+        raise InstabilityError(reason, self.t_sound, result)
+
+    def check(self, t, row, elastic, supplied_work):
+        """Stop on energy growth; else ``t`` becomes the last sound time."""
+        mechanical = row[1] + row[2] + sum(max(value, 0.0) for value in elastic.values())
+        given = (
+            self.given0
+            + supplied_work
+            + max(self.potential0 - row[3], 0.0)
+            + max(-elastic["capillary"], 0.0)
+        )
+        if mechanical > GROWTH_FACTOR * given and mechanical > 0.0:
+            self.stop(
+                f"mechanical energy {mechanical:.3g} J exceeds {GROWTH_FACTOR:g} x "
+                f"the energy supplied ({given:.3g} J)"
+            )
+        self.t_sound = t
+
+    def result(self):
+        wall = time.perf_counter() - self.started
+        particles, contacts, bonds, energy = self.recorder.tables()
+        return Result(
+            particles,
+            contacts,
+            bonds,
+            energy,
+            self.dt,
+            self.n_steps,
+            self.estimate,
+            "ok",
+            "",
+            wall,
+            self.kernel,
+        )
+
+
 def _check_run_arguments(dt_s, duration_s, output_every, skin_m):
     if not (isinstance(dt_s, (int, float, np.floating)) and math.isfinite(dt_s) and dt_s > 0):
         raise ModelError("dt_s", dt_s, "must be finite and > 0")
@@ -374,37 +448,11 @@ def run(
 
     recorder = _Recorder(system)
     first = ledger(0.0, evaluation)
-    initial_total = first[7]
-    potential0 = first[3]
-    given0 = first[1] + first[2] + max(first[4], 0.0)
-
-    def with_balance(row):
-        row = list(row)
-        row[7] = row[7] - initial_total
-        return tuple(row)
-
-    recorder.record(0.0, position, velocity, spin, evaluation, with_balance(first))
-    t_sound = 0.0
+    watch = _Watch(first, recorder, dt, n_steps, estimate, kernel)
+    recorder.record(0.0, position, velocity, spin, evaluation, watch.balanced(first))
     report_every = max(1, n_steps // 100)
 
-    def stop(reason, t):
-        particles, contacts, bonds, energy = recorder.tables()
-        result = Result(
-            particles,
-            contacts,
-            bonds,
-            energy,
-            dt,
-            n_steps,
-            estimate,
-            "unstable",
-            reason,
-            time.perf_counter() - started,
-            kernel,
-        )
-        raise InstabilityError(reason, t, result)
-
-    started = time.perf_counter()
+    watch.started = time.perf_counter()
     for step in range(1, n_steps + 1):
         t = step * dt
         v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
@@ -434,7 +482,7 @@ def run(
         velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)
 
         if not math.isfinite(float(position.sum() + velocity.sum() + spin.sum())):
-            stop("non-finite position or velocity", t_sound)
+            watch.stop("non-finite position or velocity")
 
         new_power = powers(evaluation, damp_f, damp_t, applied, velocity, spin)
         for name in ("contact_damping", "friction", "global_damping"):
@@ -449,30 +497,12 @@ def run(
         output = step % output_every == 0 or step == n_steps
         if output or step % 100 == 0:
             row = ledger(t, evaluation)
-            mechanical = (
-                row[1] + row[2] + sum(max(value, 0.0) for value in evaluation.elastic.values())
-            )
-            given = (
-                given0
-                + supplied_work
-                + max(potential0 - row[3], 0.0)
-                + max(-evaluation.elastic["capillary"], 0.0)
-            )
-            if mechanical > GROWTH_FACTOR * given and mechanical > 0.0:
-                stop(
-                    f"mechanical energy {mechanical:.3g} J exceeds {GROWTH_FACTOR:g} x "
-                    "the energy supplied "
-                    f"({given:.3g} J)",
-                    t_sound,
-                )
-            t_sound = t
+            watch.check(t, row, evaluation.elastic, supplied_work)
             if output:
-                recorder.record(t, position, velocity, spin, evaluation, with_balance(row))
+                recorder.record(t, position, velocity, spin, evaluation, watch.balanced(row))
         if progress is not None and (step % report_every == 0 or step == n_steps):
             progress(step, n_steps, t)
-    wall = time.perf_counter() - started
-    particles, contacts, bonds, energy = recorder.tables()
-    return Result(particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall, kernel)
+    return watch.result()
 
 
 def _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, progress) -> Result:
@@ -514,35 +544,9 @@ def _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, prog
         )
 
     first = ledger(0.0, evaluation.elastic, dict.fromkeys(DISSIPATED_TERMS, 0.0), 0.0)
-    initial_total = first[7]
-    potential0 = first[3]
-    given0 = first[1] + first[2] + max(first[4], 0.0)
-
-    def with_balance(row):
-        row = list(row)
-        row[7] = row[7] - initial_total
-        return tuple(row)
-
-    recorder.record(0.0, position, velocity, spin, evaluation, with_balance(first))
-    t_sound = 0.0
+    watch = _Watch(first, recorder, dt, n_steps, estimate, "numba")
+    recorder.record(0.0, position, velocity, spin, evaluation, watch.balanced(first))
     report_every = max(1, n_steps // 100)
-
-    def stop(reason, t):
-        particles, contacts, bonds, energy = recorder.tables()
-        result = Result(
-            particles,
-            contacts,
-            bonds,
-            energy,
-            dt,
-            n_steps,
-            estimate,
-            "unstable",
-            reason,
-            time.perf_counter() - started,
-            "numba",
-        )
-        raise InstabilityError(reason, t, result)
 
     def next_stop(step):
         """The first step after ``step`` with Python work: output, ledger check, progress."""
@@ -551,7 +555,7 @@ def _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, prog
             candidates.append((step // report_every + 1) * report_every)
         return min(candidates)
 
-    started = time.perf_counter()
+    watch.started = time.perf_counter()
     step = 0
     while step < n_steps:
         target = next_stop(step)
@@ -559,37 +563,21 @@ def _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, prog
         reached, code = driver.advance(step + 1, target, target if output else -1)
         while code == fast.REBUILD:
             if not np.isfinite(position).all():
-                stop("non-finite position or velocity", t_sound)
+                watch.stop("non-finite position or velocity")
             driver.rebuild()
             reached, code = driver.advance(reached, target, target if output else -1)
         if code == fast.NON_FINITE:
-            stop("non-finite position or velocity", t_sound)
+            watch.stop("non-finite position or velocity")
         step = target
         t = step * dt
         if output or step % 100 == 0:
             elastic = driver.elastic()
             row = ledger(t, elastic, driver.dissipated(), driver.external_work())
-            mechanical = row[1] + row[2] + sum(max(value, 0.0) for value in elastic.values())
-            given = (
-                given0
-                + driver.supplied_work()
-                + max(potential0 - row[3], 0.0)
-                + max(-elastic["capillary"], 0.0)
-            )
-            if mechanical > GROWTH_FACTOR * given and mechanical > 0.0:
-                stop(
-                    f"mechanical energy {mechanical:.3g} J exceeds {GROWTH_FACTOR:g} x "
-                    "the energy supplied "
-                    f"({given:.3g} J)",
-                    t_sound,
-                )
-            t_sound = t
+            watch.check(t, row, elastic, driver.supplied_work())
             if output:
-                recorder.record(t, position, velocity, spin, driver.evaluation(), with_balance(row))
+                recorder.record(
+                    t, position, velocity, spin, driver.evaluation(), watch.balanced(row)
+                )
         if progress is not None and (step % report_every == 0 or step == n_steps):
             progress(step, n_steps, t)
-    wall = time.perf_counter() - started
-    particles, contacts, bonds, energy = recorder.tables()
-    return Result(
-        particles, contacts, bonds, energy, dt, n_steps, estimate, "ok", "", wall, "numba"
-    )
+    return watch.result()
