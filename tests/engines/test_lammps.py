@@ -249,7 +249,7 @@ def test_hertz_sphere_sphere_impact_matches_contact_time_overlap_and_force(engin
     assert overlap.max() == pytest.approx(th["delta"], rel=0.005)
     assert (-a["fx_N"]).max() == pytest.approx(th["force"], rel=0.005)
     pairs = traj.contacts
-    assert set(zip(pairs["i"], pairs["j"])) == {(1, 2)}
+    assert set(zip(pairs["i"], pairs["j"], strict=True)) == {(1, 2)}
     assert pairs["fn_N"].max() == pytest.approx(th["force"], rel=0.005)
     assert pairs["overlap_m"].max() == pytest.approx(th["delta"], rel=0.005)
 

@@ -313,10 +313,15 @@ class Engine:
         self.check_output(record)
         return record
 
+    def evidence(self, record: RunRecord) -> dict:
+        """What an error about this run carries: engine, run directory, argv, exit code and
+        the tail of the engine's output."""
+        return dict(engine=self.name, run_dir=record.workdir, argv=record.argv,
+                    returncode=record.returncode, stderr_tail=record.tail())
+
     def check_output(self, record: RunRecord) -> None:
         """Exit code 0 is necessary, not sufficient: scan the logs for error markers."""
-        evidence = dict(engine=self.name, run_dir=record.workdir, argv=record.argv,
-                        returncode=record.returncode, stderr_tail=record.tail())
+        evidence = self.evidence(record)
         if record.returncode != 0:
             raise EngineRunError(f"engine exited with status {record.returncode}", **evidence)
         marker = self.find_marker(record.workdir, self.error_markers)

@@ -162,7 +162,8 @@ def load_expression(times: tuple[float, ...], forces: tuple[float, ...]) -> str:
     """``Load.magnitude_N`` as a LAMMPS equal-style formula of ``time``: a sum of ramps.
 
     F(t) = F_0 + s_1 (t - t_0)[t > t_0] + sum_{k=1}^{K-2} (s_{k+1} - s_k)(t - t_k)[t > t_k]:
-    the first value before t_0, linear between the points, the last segment extended after the last one.
+    the first value before t_0, linear between the points, the last segment extended after the
+    last one.
     """
     terms = [f"({num(forces[0])})"]
     slopes = [(forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
@@ -503,8 +504,7 @@ class LammpsEngine(Engine):
                                   files=(STDOUT_FILE, STDERR_FILE, LOG_FILE))
         if marker:
             raise UnstableRun(f"LAMMPS reports a numerical blow-up: {marker!r}",
-                              engine=self.name, run_dir=record.workdir, argv=record.argv,
-                              returncode=record.returncode, stderr_tail=record.tail())
+                              **self.evidence(record))
         super().check_output(record)
 
     # --- read ------------------------------------------------------------------------------

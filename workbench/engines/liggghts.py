@@ -469,8 +469,7 @@ class LiggghtsEngine(Engine):
     # --- sanity ------------------------------------------------------------------------------
     def check_output(self, record: RunRecord) -> None:
         marker = self.find_marker(record.workdir, self.error_markers)
-        evidence = dict(engine=self.name, run_dir=record.workdir, argv=record.argv,
-                        returncode=record.returncode, stderr_tail=record.tail())
+        evidence = self.evidence(record)
         if marker and UNSTABLE_RE.search(marker):
             raise UnstableRun(f"LIGGGHTS stopped on a numerical blow-up: {marker!r}",
                               **evidence)

@@ -122,8 +122,7 @@ class OwnEngine(Engine):
             status = json.loads(status_file.read_text())
             if status.get("status") == "unstable":
                 raise UnstableRun(f"own_solver detected a blow-up: {status.get('reason', '')}",
-                                  engine=self.name, run_dir=record.workdir, argv=record.argv,
-                                  returncode=record.returncode, stderr_tail=record.tail())
+                                  **self.evidence(record))
         super().check_output(record)
 
     def read(self, workdir: Path) -> Trajectory:

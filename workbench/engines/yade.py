@@ -394,8 +394,7 @@ class YadeEngine(Engine):
         status = record.workdir / STATUS_FILE
         if not status.exists():
             raise ParseError(f"{STATUS_FILE} missing: the YADE script did not finish",
-                             engine=self.name, run_dir=record.workdir, argv=record.argv,
-                             returncode=record.returncode, stderr_tail=record.tail())
+                             **self.evidence(record))
 
     def read(self, workdir: Path) -> Trajectory:
         workdir = Path(workdir)
