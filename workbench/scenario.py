@@ -19,6 +19,8 @@ from .errors import InputError
 Vector = tuple[float, float, float]
 
 NORMAL_MODELS = ("hertz", "hooke")
+#: More steps than any engine can run in a session: a scenario beyond it is bad input.
+MAX_STEPS = 1e10
 DAMPING_LAWS = ("standard", "clamp_corrected")
 
 
@@ -313,6 +315,9 @@ class Scenario:
                 raise InputError("load sphere_id", ld.sphere_id, f"one of the sphere ids {ids}")
         _positive("dt_s", self.dt_s)
         _positive("duration_s", self.duration_s)
+        if not self.duration_s / self.dt_s <= MAX_STEPS:
+            raise InputError("dt_s", self.dt_s, f"a time step that runs duration_s = "
+                             f"{self.duration_s!r} s in at most {MAX_STEPS:.0e} steps")
         if int(self.output_every) < 1:
             raise InputError("output_every", self.output_every, "an integer >= 1")
         object.__setattr__(self, "gravity_m_s2", _vector("gravity_m_s2", self.gravity_m_s2))

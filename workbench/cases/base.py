@@ -355,9 +355,21 @@ class Case:
         """The Scenario of these parameters; a time step above dt_crit is refused (naming the
         parameter that set it) unless ``force_dt=true``."""
         params = self.resolve(params)
-        dt, _, source = self.time_step(params)
-        duration = params["duration_s"] or self.default_duration(params, dt)
-        scenario = self._scenario(params, dt, duration, self.output_every(params, dt))
+        try:
+            dt, _, source = self.time_step(params)
+            duration = params["duration_s"] or self.default_duration(params, dt)
+            scenario = self._scenario(params, dt, duration, self.output_every(params, dt))
+        except InputError as exc:
+            if exc.field == "dt_s" and source not in (None, "dt_s"):
+                raise InputError(source, params[source], exc.allowed, exc.hint) from exc
+            raise
+        except (ArithmeticError, ValueError) as exc:
+            # Values inside each parameter's range whose combination the case cannot compute
+            # with (e.g. a 1e-310 Young's modulus: a contact time of zero): bad input naming
+            # what was set, never a traceback. Every command builds through here.
+            raise InputError("parameters", self.variant(params),
+                             f"values case {self.name} can compute a scenario from",
+                             f"{type(exc).__name__}: {exc}") from exc
         try:
             timestep.check_time_step(scenario)
         except InputError as exc:
