@@ -2,7 +2,7 @@
 VENV := .venv
 PY := $(VENV)/bin/python
 
-.PHONY: setup demo test lint clean
+.PHONY: setup demo test lint lock clean
 
 setup:
 	@bash scripts/setup.sh
@@ -16,6 +16,10 @@ test: setup
 
 lint: setup
 	$(VENV)/bin/ruff check .
+
+# Re-resolve every dependency from pyproject.toml's ranges into requirements.lock.
+lock:
+	@bash scripts/lock.sh
 
 clean:
 	rm -rf $(VENV) results build *.egg-info

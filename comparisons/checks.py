@@ -51,12 +51,17 @@ class Tolerance:
 class Reference:
     """A reference value: ``kind`` is ``theory`` (or ``theory:<name>`` for a second, named
     closed form such as ``theory:euler-bernoulli``); ``valid`` false means the case's
-    parameters are outside the formula's range of validity, and ``reason`` says why."""
+    parameters are outside the formula's range of validity, and ``reason`` says why.
+
+    ``informative``: a reference a correct solver need not meet (a continuum limit the discrete
+    model only approaches, an empirical range): it is compared and shown, but a value outside
+    its tolerance is ``not-comparable`` with the numbers and ``reason`` — never a ``fail``."""
 
     value: float
     kind: str = "theory"
     valid: bool = True
     reason: str = ""
+    informative: bool = False
 
 
 @dataclass(frozen=True)
@@ -143,6 +148,10 @@ def make_check(*, case: str, variant: str, engine: str, observable: str, value: 
         math.nan if value is None else value, reference, tolerance)
     if not_comparable_reason and verdict in ("pass", "fail"):
         verdict, reason = "not-comparable", not_comparable_reason
+    elif reference.informative and verdict == "fail" and _is_finite(value):
+        verdict = "not-comparable"
+        reason = f"informative reference, not a pass/fail criterion: {reason}" + (
+            f" ({reference.reason})" if reference.reason else "")
     elif verdict == "fail" and not _is_finite(value) and not_measured_reason:
         reason = f"not measured: {not_measured_reason}"
     return Check(case=case, variant=variant, engine=engine, observable=observable,

@@ -20,13 +20,13 @@ import copy
 import json
 import math
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from .curves import curve_checks
+from .files import atomic_write_text
 from .pairwise import cross_engine_checks, is_cross_engine
 
 FORMATS = ("html", "md", "json", "junit")
@@ -73,20 +73,6 @@ def dumps_strict(summary: Mapping[str, Any]) -> str:
     return json.dumps(strict(summary), indent=1, allow_nan=False, ensure_ascii=False) + "\n"
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    """Write through a uniquely named temporary file and rename: a reader never sees half a
-    report, and two runners writing reports into one directory do not take each other's
-    temporary file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_reports(out_dir: Path, summary: Mapping[str, Any],
                   formats: Sequence[str] = FORMATS) -> Path:
     """Write the requested formats into ``out_dir``; returns the main report's path
@@ -111,7 +97,7 @@ def write_reports(out_dir: Path, summary: Mapping[str, Any],
             from .report_html import html_report
 
             text = html_report(full, out_dir)
-        _atomic_write(path, text)
+        atomic_write_text(path, text)
         written[fmt] = path
     return written["html"] if "html" in written else written[formats[0]]
 
@@ -196,7 +182,10 @@ def run_link(run: Mapping[str, Any], out_dir: Path) -> str | None:
 
 # --- markdown -------------------------------------------------------------------------------
 def _md_cell(x: Any) -> str:
-    return str(x).replace("|", "\\|").replace("\n", " ")
+    """A table cell: one line, pipes escaped, and <, >, & as entities, so that text from an
+    engine's output (an error line, a path) is shown, never interpreted as HTML."""
+    text = str(x).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    return text.replace("|", "\\|").replace("\n", " ")
 
 
 def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:

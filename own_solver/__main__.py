@@ -44,6 +44,12 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="overlap (m) for the Hertz stiffness in dt_crit (default: 1%% of the smallest radius)",
     )
+    parser.add_argument(
+        "--max-contacts",
+        type=int,
+        default=None,
+        help="most contacts one sphere carries at once, for dt_crit (default 12)",
+    )
     parser.add_argument("--skin", type=float, default=None, help="Verlet skin (m)")
     parser.add_argument(
         "--kernel",
@@ -66,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     try:
         model = model_from_json(args.model.read_text())
-        estimate = critical_time_step(model, args.max_overlap)
+        estimate = critical_time_step(model, args.max_overlap, args.max_contacts)
     except (OSError, ModelError, ValueError) as error:
         print(f"own_solver: bad input: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -92,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
             output_every=args.output_every,
             force_dt=args.force_dt,
             max_overlap_m=args.max_overlap,
+            max_contacts=args.max_contacts,
             skin_m=args.skin,
             progress=progress,
             kernel=args.kernel,

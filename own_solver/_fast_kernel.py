@@ -164,15 +164,15 @@ def _carry(v0, v1, v2, p0, p1, p2, n0, n1, n2, twist, k_old, k_new):
 
 @njit(**_INLINE)
 def _velocities(a, b, s, derived, h):
-    """(half-step velocity (3), predicted velocity (3)) of sphere s: given (a = half, b =
-    predicted), or derived from the velocity a and acceleration b of the last step as the run
-    loop does (integrator.half_kick, predicted_velocity: v + a dt/2, then + a dt/2 again)."""
+    """(half-step velocity (3), the velocity the dashpots take (3)) of sphere s — both the
+    half-step velocity (integrator.py) — given (a = half step), or derived from the velocity a
+    and acceleration b of the last step as the run loop does (integrator.half_kick)."""
     if derived:
         h0 = a[s, 0] + h * b[s, 0]
         h1 = a[s, 1] + h * b[s, 1]
         h2 = a[s, 2] + h * b[s, 2]
-        return h0, h1, h2, h0 + h * b[s, 0], h1 + h * b[s, 1], h2 + h * b[s, 2]
-    return a[s, 0], a[s, 1], a[s, 2], b[s, 0], b[s, 1], b[s, 2]
+        return h0, h1, h2, h0, h1, h2
+    return a[s, 0], a[s, 1], a[s, 2], a[s, 0], a[s, 1], a[s, 2]
 
 
 @njit(**_JIT)
@@ -201,6 +201,7 @@ def contact_forces(
     touching,
     force,
     torque,
+    dashpot,
     report,
     gap_out,
     fn_out,
@@ -210,11 +211,14 @@ def contact_forces(
 ):
     """interactions.contact_forces over every candidate (no bonds, no bridges), in place.
 
-    Velocities: ``derived`` False — (va, vb, wa, wb) = (v half, v predicted, ω half, ω predicted);
+    Velocities: ``derived`` False — (va, vb, wa, wb) = (v half, unused, ω half, unused);
     True — (velocity, acceleration, spin, angular acceleration) of the last step, from which the
-    half-step and predicted velocities are formed (:func:`_velocities`).
+    half-step velocities are formed (:func:`_velocities`).
 
-    Adds the contact forces and torques to ``force`` and ``torque`` (the caller zeroes them);
+    Adds the contact forces and torques to ``force`` and ``torque`` (the caller zeroes them),
+    and the dashpots' share of them to ``dashpot`` (N, 12): damping force, damping torque,
+    sliding-dashpot force, sliding-dashpot torque (interactions._on_spheres; zeroed by the kick
+    that turns them into the dissipated power);
     updates ``history``/``touching`` in place (a row is read before it is written; rows of pairs
     that do not touch are zero and are not written; a spring whose bodies separated is deleted,
     its energy lost); ``sums`` = (elastic normal, tangential, rolling, damping power, friction
@@ -233,8 +237,6 @@ def contact_forces(
     e_normal = 0.0
     e_tangential = 0.0
     e_rolling = 0.0
-    p_damping = 0.0
-    p_friction = 0.0
     loss_friction = 0.0
     loss_rolling = 0.0
     exponent = 0.0 if is_hooke else 0.25
@@ -334,7 +336,7 @@ def contact_forces(
         if not tension:
             fn = max(fn, 0.0)
             fn_rep = max(fn_rep, 0.0)
-        p_damping += (fn - elastic) * rate
+        dn = fn - elastic  # the dashpot's share of the normal force
         pressing = max(fn, 0.0)
         pressing_rep = max(fn_rep, 0.0)
         # -------------------------------------------- tangential (friction_forces)
@@ -354,6 +356,8 @@ def contact_forces(
             k_t_old = 0.0
         twist = 0.5 * ((whi0 + wh0) * n0 + (whi1 + wh1) * n1 + (whi2 + wh2) * n2) * dt
         ft0 = ft1 = ft2 = 0.0
+        dd0 = dd1 = dd2 = 0.0
+        slipping = False
         fr0 = fr1 = fr2 = 0.0
         sp0 = sp1 = sp2 = 0.0
         t_energy = 0.0
@@ -375,7 +379,7 @@ def contact_forces(
                     k_t,
                 )
                 loss_friction += lost
-            # tangential parts of the predicted and half-step relative velocities
+            # tangential parts of the relative velocity (the same half-step one twice)
             dp = rp0 * n0 + rp1 * n1 + rp2 * n2
             tp0, tp1, tp2 = rp0 - dp * n0, rp1 - dp * n1, rp2 - dp * n2
             dh = rh0 * n0 + rh1 * n1 + rh2 * n2
@@ -405,11 +409,6 @@ def contact_forces(
                 (_, _, fr0, fr1, fr2, _, _, _, _, _, _) = _coulomb(
                     c0, c1, c2, k_t, i0, i1, i2, uw0, uw1, uw2, friction * pressing_rep
                 )
-            power = -(dd0 * tp0 + dd1 * tp1 + dd2 * tp2)
-            if slipping:
-                p_friction += power
-            else:
-                p_damping += power
             loss_friction += slip
             if k_t > 0:
                 t_energy = 0.5 * (sp0 * sp0 + sp1 * sp1 + sp2 * sp2) / k_t
@@ -480,6 +479,33 @@ def contact_forces(
             torque[p, 0] += -(b1 * ft2 - b2 * ft1) - m0
             torque[p, 1] += -(b2 * ft0 - b0 * ft2) - m1
             torque[p, 2] += -(b0 * ft1 - b1 * ft0) - m2
+        # the dashpots' share (interactions._on_spheres): normal + sticking tangential dashpot
+        # in columns 0-5, a sliding contact's tangential dashpot in 6-11
+        col = 6 if slipping else 0
+        g0 = dn * n0 + (0.0 if slipping else dd0)
+        g1 = dn * n1 + (0.0 if slipping else dd1)
+        g2 = dn * n2 + (0.0 if slipping else dd2)
+        dashpot[i, 0] -= g0
+        dashpot[i, 1] -= g1
+        dashpot[i, 2] -= g2
+        dashpot[i, col + 3] += -(a1 * dd2 - a2 * dd1)
+        dashpot[i, col + 4] += -(a2 * dd0 - a0 * dd2)
+        dashpot[i, col + 5] += -(a0 * dd1 - a1 * dd0)
+        if slipping:
+            dashpot[i, 6] -= dd0
+            dashpot[i, 7] -= dd1
+            dashpot[i, 8] -= dd2
+        if sphere:
+            dashpot[p, 0] += g0
+            dashpot[p, 1] += g1
+            dashpot[p, 2] += g2
+            dashpot[p, col + 3] += -(b1 * dd2 - b2 * dd1)
+            dashpot[p, col + 4] += -(b2 * dd0 - b0 * dd2)
+            dashpot[p, col + 5] += -(b0 * dd1 - b1 * dd0)
+            if slipping:
+                dashpot[p, 6] += dd0
+                dashpot[p, 7] += dd1
+                dashpot[p, 8] += dd2
         if report:
             gap_out[c] = gap
             fn_out[c] = fn_rep
@@ -497,8 +523,8 @@ def contact_forces(
     sums[0] = e_normal
     sums[1] = e_tangential
     sums[2] = e_rolling
-    sums[3] = p_damping
-    sums[4] = p_friction
+    sums[3] = 0.0  # the dashpot powers come from ``dashpot`` and the full-step velocities
+    sums[4] = 0.0
     sums[5] = loss_friction
     sums[6] = loss_rolling
 
@@ -572,6 +598,7 @@ def kick(
     ang,
     force,
     torque,
+    dashpot,
     mass,
     gravity,
     applied,
@@ -587,7 +614,7 @@ def kick(
     out,
 ):
     """solver.run after the force evaluation, one pass over the spheres, in place: the half-step
-    and predicted velocities (from velocity and acc of the last step), the unbalanced force with
+    velocities (from velocity and acc of the last step), the unbalanced force with
     gravity, loads and global damping (``total``), the new accelerations and the closing half
     kick; the contact ``force``/``torque`` accumulators are zeroed for the next evaluation. With
     ``fuse_drift`` the next step's half kick and drift follow (positions only).
@@ -597,7 +624,12 @@ def kick(
     division and differs from it by at most one rounding (1 ulp of a).
 
     ``out`` = (damping power Σ F_d·v + Σ T_d·ω, external power Σ F_applied·v, largest squared
-    displacement since ``reference`` after the drift, Σ (x + v + ω) for the finiteness test)."""
+    displacement since ``reference`` after the drift, Σ (x + v + ω) for the finiteness test,
+    the power the contact dashpots and the sliding dashpots dissipate, −Σ (F·v + T·ω) of
+    ``dashpot`` with the new velocities, whose accumulators are zeroed:
+    interactions.dashpot_power)."""
+    p_dash = 0.0
+    p_slide = 0.0
     p_force = 0.0
     p_torque = 0.0
     p_external = 0.0
@@ -612,9 +644,9 @@ def kick(
         moved = 0.0
         for a in range(3):
             vh = velocity[s, a] + h * acc[s, a]
-            vp = vh + h * acc[s, a]
             wh = spin[s, a] + h * ang[s, a]
-            wp = wh + h * ang[s, a]
+            vp = vh  # velocity-dependent forces take the half-step velocity (integrator.py)
+            wp = wh
             f = force[s, a] + mass[s] * gravity[a]  # + gravity_force = mass[:, None] * g
             if has_loads:
                 f = f + applied[s, a]
@@ -637,6 +669,12 @@ def kick(
             w = wh + h * bn
             p_force += damp_f * v
             p_torque += damp_t * w
+            p_dash += dashpot[s, a] * v + dashpot[s, 3 + a] * w
+            p_slide += dashpot[s, 6 + a] * v + dashpot[s, 9 + a] * w
+            dashpot[s, a] = 0.0
+            dashpot[s, 3 + a] = 0.0
+            dashpot[s, 6 + a] = 0.0
+            dashpot[s, 9 + a] = 0.0
             if has_loads:
                 p_external += applied[s, a] * v
             x = position[s, a]
@@ -657,6 +695,8 @@ def kick(
     out[1] = p_external
     out[2] = largest
     out[3] = check
+    out[4] = -p_dash
+    out[5] = -p_slide
 
 
 @njit(**_JIT)
@@ -671,6 +711,7 @@ def kick_plain(
     ang,
     force,
     torque,
+    dashpot,
     mass,
     gravity,
     inverse_mass,
@@ -682,10 +723,12 @@ def kick_plain(
     without branches in the loop — fixed spheres have zero inverse mass and inertia, so their
     accelerations are 0 — which makes it about twice as fast; ``out`` as :func:`kick` (the
     damping and external powers are 0; out[3] is inf if a position or velocity is not
-    finite, else 0)."""
+    finite, else 0; out[4], out[5] the dashpot powers)."""
     g0, g1, g2 = gravity[0], gravity[1], gravity[2]
     largest = 0.0
     bad = False
+    p_dash = 0.0
+    p_slide = 0.0
     for s in range(position.shape[0]):
         inv_m = inverse_mass[s]
         inv_i = inverse_inertia[s]
@@ -699,6 +742,12 @@ def kick_plain(
             bn = torque[s, a] * inv_i
             v = vh + h * an
             w = wh + h * bn
+            p_dash += dashpot[s, a] * v + dashpot[s, 3 + a] * w
+            p_slide += dashpot[s, 6 + a] * v + dashpot[s, 9 + a] * w
+            dashpot[s, a] = 0.0
+            dashpot[s, 3 + a] = 0.0
+            dashpot[s, 6 + a] = 0.0
+            dashpot[s, 9 + a] = 0.0
             x = position[s, a]
             y = x + v + w
             bad |= y - y != 0.0  # inf or nan
@@ -718,6 +767,8 @@ def kick_plain(
     out[1] = 0.0
     out[2] = largest
     out[3] = math.inf if bad else 0.0
+    out[4] = -p_dash
+    out[5] = -p_slide
 
 
 @njit(**_JIT)
@@ -765,6 +816,7 @@ def advance(
     touching,
     force,
     torque,
+    dashpot,
     gap_out,
     fn_out,
     ft_out,
@@ -805,24 +857,25 @@ def advance(
             cand_i, cand_p, pair_count, position, velocity, acc, spin, ang, True, h, dt,
             radius, body_inverse_radius, body_inverse_mass, body_true_inverse_mass,
             body_normal_compliance, body_shear_compliance, wall_point, wall_normal, law,
-            history, touching, force, torque, report, gap_out, fn_out, ft_out, reported, sums,
+            history, touching, force, torque, dashpot, report, gap_out, fn_out, ft_out, reported,
+            sums,
         )  # fmt: skip
         if plain:
             kick_plain(
                 h, dt, step < last_step, position, velocity, spin, acc, ang, force, torque,
-                mass, gravity, inverse_mass, inverse_inertia, reference, out,
+                dashpot, mass, gravity, inverse_mass, inverse_inertia, reference, out,
             )  # fmt: skip
         else:
             kick(
                 h, dt, step < last_step, position, velocity, spin, acc, ang, force, torque,
-                mass, gravity, applied, has_loads, inertial_mass, inertial_inertia,
+                dashpot, mass, gravity, applied, has_loads, inertial_mass, inertial_inertia,
                 inverse_mass, inverse_inertia, fixed, local, viscous, reference, out,
             )  # fmt: skip
         if not math.isfinite(out[3]):
             return step, NON_FINITE
         moved = out[2]
         # the ledger (solver.run: powers, trapezoid, losses)
-        p_damping, p_friction, p_global, p_external = sums[3], sums[4], -out[0], out[1]
+        p_damping, p_friction, p_global, p_external = out[4], out[5], -out[0], out[1]
         ledger[L_CONTACT_DAMPING] += 0.5 * (ledger[L_P_DAMPING] + p_damping) * dt
         ledger[L_FRICTION] += 0.5 * (ledger[L_P_FRICTION] + p_friction) * dt
         ledger[L_GLOBAL] += 0.5 * (ledger[L_P_GLOBAL] + p_global) * dt

@@ -177,3 +177,34 @@ def hertz_damping_coefficient(zeta, stiffness, effective_mass):
     for the normal, k_t = 8G*√(R*δ) for the tangential); LIGGGHTS ``hertz``, LAMMPS
     ``coeff_restitution``, YADE ``betan`` (physics.md §2.2)."""
     return 2.0 * _SQRT_5_6 * zeta * np.sqrt(effective_mass * stiffness)
+
+
+def restitution_sensitivity(zeta, clamped: bool) -> float:
+    """d ln e / d ζ of the linear dashpot (and of √(5/6)-damped Hertz, its exact equivalent):
+    −π/(1−ζ²)^{3/2} with tension (ζ < 1; −inf at ζ >= 1, where no rebound is left), and the
+    derivative of ln e_clamped(ζ) = −ζ ω₀t_sep(ζ) when clamped (central difference of
+    :func:`clamped_restitution`, which is smooth through ζ = 1)."""
+    zeta = float(zeta)
+    if not clamped:
+        return -math.pi / (1.0 - zeta * zeta) ** 1.5 if zeta < 1.0 else -math.inf
+    step = 1e-6 * max(zeta, 1e-3)
+    low, high = max(zeta - step, 0.0), zeta + step
+    return float(
+        (np.log(clamped_restitution(high)) - np.log(clamped_restitution(low))) / (high - low)
+    )
+
+
+def half_step_restitution_error(zeta, omega_dt, clamped: bool) -> float:
+    """First-order relative error of e when the dashpot takes the half-step velocity
+    (:mod:`own_solver.integrator`), |δe/e| ≈ ζ² (ω dt)/2 · |d ln e/dζ|.
+
+    Derivation: a damping force at the velocity half a step old is F = −c v(t − dt/2) =
+    −c [v − (dt/2) a] = −c (1 + ζ ω dt) v − (ζ ω dt) k x to first order (a = −ω²x − 2ζω v), i.e.
+    a stiffer, more strongly damped oscillator with ζ' = ζ (1 + ζ ω dt)/√(1 + ζ ω dt) ≈
+    ζ (1 + ζ ω dt / 2); then δ ln e = (d ln e/dζ) δζ. Measured on own_solver's Hertz drop
+    (clamped and with tension, ζ = 0.03…1.9, 200 to 16 000 steps per contact) the error is
+    0.05–0.85 of this estimate with ω = √(S_n(δ_max)/m*), the tangent stiffness at the elastic
+    largest overlap."""
+    if zeta == 0.0:
+        return 0.0
+    return abs(restitution_sensitivity(zeta, clamped)) * zeta * zeta * 0.5 * float(omega_dt)

@@ -217,13 +217,13 @@ class FastEvaluation:
     bond_forces = None
     revealed = 0.0
 
-    def __init__(self, force, torque, reported, history, candidates, elastic, power, loss):
+    def __init__(self, force, torque, reported, history, candidates, elastic, dashpots, loss):
         self.force = force
         self.torque = torque
         self.reported_force = reported
         self.history = history
         self.elastic = elastic
-        self.power = power
+        self.dashpots = dashpots
         self.loss = loss
         self._candidates = candidates
         self._live = np.flatnonzero(history.touching)
@@ -266,10 +266,8 @@ def _elastic(sums):
 def evaluate(
     system: System,
     position,
-    velocity_half,
-    spin_half,
-    velocity_pred,
-    spin_pred,
+    velocity,
+    spin,
     neighbours: NeighbourList,
     history,
     bond_state,
@@ -290,28 +288,31 @@ def evaluate(
         history, (deleted_t, deleted_r) = carry_history(history, neighbours)
     n = system.n_spheres
     force, torque, reported = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    dashpot = np.zeros((n, 12))
     candidates = _Candidates()
     candidates.fit(neighbours.key.size)
     sums = np.zeros(8)
     _kernels().contact_forces(
         neighbours.i, neighbours.partner, np.int64(neighbours.pair_count),
         np.ascontiguousarray(position, dtype=np.float64),
-        np.ascontiguousarray(velocity_half, dtype=np.float64),
-        np.ascontiguousarray(velocity_pred, dtype=np.float64),
-        np.ascontiguousarray(spin_half, dtype=np.float64),
-        np.ascontiguousarray(spin_pred, dtype=np.float64),
+        np.ascontiguousarray(velocity, dtype=np.float64),
+        np.ascontiguousarray(velocity, dtype=np.float64),
+        np.ascontiguousarray(spin, dtype=np.float64),
+        np.ascontiguousarray(spin, dtype=np.float64),
         False, 0.0, float(dt), *_bodies(system), _law(system),
-        history.rows, history.touching, force, torque,
+        history.rows, history.touching, force, torque, dashpot,
         True, candidates.gap, candidates.fn, candidates.ft, reported, sums,
     )  # fmt: skip
-    power = {"contact_damping": float(sums[3]), "friction": float(sums[4])}
+    dashpots = {"contact_damping": (dashpot[:, 0:3], dashpot[:, 3:6]),
+                "friction": (dashpot[:, 6:9], dashpot[:, 9:12])}
     loss = {
         "friction": float(sums[5]) + deleted_t,
         "rolling": float(sums[6]) + deleted_r,
         "capillary": 0.0,
         "bond_breakage": 0.0,
     }
-    return FastEvaluation(force, torque, reported, history, candidates, _elastic(sums), power, loss)
+    return FastEvaluation(force, torque, reported, history, candidates, _elastic(sums), dashpots,
+                          loss)
 
 
 # --------------------------------------------------------------------------------------------
@@ -339,6 +340,7 @@ class Driver:
         )
         self.acc, self.ang = np.zeros((n, 3)), np.zeros((n, 3))
         self.force, self.torque, self.reported = (np.zeros((n, 3)) for _ in range(3))
+        self.dashpot = np.zeros((n, 12))  # the dashpots' share of force and torque
         self._body_views = _bodies(system)
         self.applied = np.zeros((n, 3))
         self.gravity = np.ascontiguousarray(system.gravity, dtype=np.float64)
@@ -347,7 +349,7 @@ class Driver:
         self.inverse_mass = np.where(self.fixed, 0.0, 1.0 / system.inertial_mass)
         self.inverse_inertia = np.where(self.fixed, 0.0, 1.0 / system.inertial_inertia)
         self.law = _law(system)
-        self.sums, self.out, self.ledger = np.zeros(8), np.zeros(4), np.zeros(k.L_SIZE)
+        self.sums, self.out, self.ledger = np.zeros(8), np.zeros(6), np.zeros(k.L_SIZE)
         self.skin_m, self.reach_m = float(skin_m), float(reach_m)
         self.rebuild_squared = (0.5 * self.skin_m) ** 2
         self.candidates = _Candidates()
@@ -391,31 +393,27 @@ class Driver:
         k.contact_forces(
             nb.i, nb.partner, nb.pair_count, self.position, self.velocity, self.acc, self.spin,
             self.ang, True, 0.0, 0.0, *self._body_views, self.law, self.history.rows,
-            self.history.touching, self.force, self.torque, True, self.candidates.gap,
-            self.candidates.fn, self.candidates.ft, self.reported, self.sums,
+            self.history.touching, self.force, self.torque, self.dashpot, True,
+            self.candidates.gap, self.candidates.fn, self.candidates.ft, self.reported, self.sums,
         )  # fmt: skip
-        force, torque = self.force.copy(), self.torque.copy()
+        force, torque, dashpot = self.force.copy(), self.torque.copy(), self.dashpot.copy()
         k.kick(
             0.0, 0.0, False, self.position, self.velocity, self.spin, self.acc, self.ang,
-            self.force, self.torque, s.mass, self.gravity, self.applied,
+            self.force, self.torque, self.dashpot, s.mass, self.gravity, self.applied,
             bool(s.loads.sphere.size), s.inertial_mass, s.inertial_inertia, self.inverse_mass,
             self.inverse_inertia, self.fixed,
             float(s.local_damping), float(s.viscous_damping), nb.reference_position, self.out,
         )  # fmt: skip
         ledger = self.ledger
-        ledger[k.L_P_DAMPING], ledger[k.L_P_FRICTION] = self.sums[3], self.sums[4]
+        ledger[k.L_P_DAMPING], ledger[k.L_P_FRICTION] = self.out[4], self.out[5]
         ledger[k.L_P_GLOBAL], ledger[k.L_P_EXTERNAL] = -self.out[0], self.out[1]
         ledger[k.L_E_NORMAL : k.L_E_ROLLING + 1] = self.sums[0:3]
-        power = {
-            "contact_damping": float(self.sums[3]),
-            "friction": float(self.sums[4]),
-            "global_damping": float(-self.out[0]),
-            "external": float(self.out[1]),
-        }
+        dashpots = {"contact_damping": (dashpot[:, 0:3], dashpot[:, 3:6]),
+                    "friction": (dashpot[:, 6:9], dashpot[:, 9:12])}
         loss = {"friction": 0.0, "rolling": 0.0, "capillary": 0.0, "bond_breakage": 0.0}
         evaluation = FastEvaluation(
             force, torque, self.reported, self.history, self.candidates,
-            _elastic(self.sums), power, loss,
+            _elastic(self.sums), dashpots, loss,
         )  # fmt: skip
         # load the remaining compiled functions now (nothing is advanced), not inside wall_s
         self.advance(1, 0, -1)
@@ -435,7 +433,7 @@ class Driver:
             s.inertial_mass, s.inertial_inertia, self.inverse_mass, self.inverse_inertia,
             self.fixed, s.mass, self.gravity, *self._loads,
             self.applied, float(s.local_damping), float(s.viscous_damping), self.history.rows,
-            self.history.touching, self.force, self.torque, self.candidates.gap,
+            self.history.touching, self.force, self.torque, self.dashpot, self.candidates.gap,
             self.candidates.fn, self.candidates.ft, self.reported, self.sums, self.out,
             self.ledger,
         )  # fmt: skip

@@ -5,12 +5,10 @@ bonds; it returns the forces and torques, the new history, the values for the ta
 energy terms of the ledger. Per-contact history lives in flat arrays keyed by the pair key of
 :mod:`own_solver.neighbours` and is matched to this step's contacts by binary search.
 
-Velocities come in two flavours, both from :mod:`own_solver.integrator`:
-
-* ``velocity_half`` — the half-step velocity that moved the positions over this step; springs
-  are loaded with it, so their accumulated displacement is the actual one.
-* ``velocity_pred`` — the estimate of the full-step velocity at this time,
-  v(t) ≈ v(t − dt/2) + a(t − dt) dt/2 (second order); dashpots and global damping use it.
+Velocities: the half-step velocity v(t − dt/2) that moved the positions over this step
+(:mod:`own_solver.integrator`). Springs are loaded with it, so their accumulated displacement is
+the actual one, and the dashpots are evaluated with it, as in LIGGGHTS, LAMMPS and YADE (the
+stability limit of that choice is :func:`own_solver.integrator.stable_time_step`).
 """
 
 from __future__ import annotations
@@ -97,7 +95,7 @@ class Evaluation:
     capillary_force: np.ndarray  # the capillary part of normal_force (<= 0)
     # ledger terms
     elastic: dict  # J, stored now
-    power: dict  # W, dissipated now (integrated by the trapezoidal rule)
+    dashpots: dict  # name -> (force, torque) (N, 3) of the dashpots, for the dissipated power
     loss: dict  # J, lost in this step
     revealed: float  # J, elastic energy of contacts a breaking bond uncovered
     # the force at this instant as the tables report it: dashpots without the onset weight
@@ -137,7 +135,7 @@ class Contacts:
     tangential_force: np.ndarray
     capillary_force: np.ndarray
     elastic: dict
-    power: dict
+    dashpots: dict
     loss: dict
     revealed: float = 0.0
     reported_force: np.ndarray | None = None  # (N, 3), see Evaluation
@@ -163,9 +161,8 @@ class Pairs:
     shear: np.ndarray  # G*
     lever_i: np.ndarray  # contact point from the centres
     lever_p: np.ndarray
-    relative_half: np.ndarray  # contact-point velocity of p relative to i (half step)
-    relative_pred: np.ndarray  # the same, predicted full step
-    approach_rate: np.ndarray  # δ̇ = −v_rel·n (predicted)
+    relative: np.ndarray  # contact-point velocity of p relative to i (half step)
+    approach_rate: np.ndarray  # δ̇ = −v_rel·n
     rolling_half: np.ndarray  # ω_i − ω_p (half step)
     twist: np.ndarray  # the pair's mean spin about n over the step, ½(ω_i + ω_p)·n dt
 
@@ -185,7 +182,8 @@ def _no_contacts(n: int, history: ContactHistory) -> Contacts:
         tangential_force=empty,
         capillary_force=empty,
         elastic={"normal": 0.0, "tangential": 0.0, "rolling": 0.0, "capillary": 0.0},
-        power={"contact_damping": 0.0, "friction": 0.0},
+        dashpots={name: (np.zeros((n, 3)), np.zeros((n, 3)))
+                  for name in ("contact_damping", "friction")},
         # whatever the springs and bridges of the previous step stored is lost with them
         loss={
             "friction": float(history.tangential_energy.sum()),
@@ -206,7 +204,7 @@ def live_pairs(
 ) -> Pairs | None:
     """The candidates that interact now: touching (δ > 0), or joined by a liquid bridge (formed
     at touch, alive until the gap reaches the rupture distance), and not held by an intact bond.
-    None if there are none. ``velocities`` = (v_half, ω_half, v_pred, ω_pred)."""
+    None if there are none. ``velocities`` = (v, ω) at the half step."""
     n = system.n_spheres
     m = neighbours.pair_count
     pair_normal, _, pair_gap = sphere_pair_geometry(
@@ -249,13 +247,13 @@ def live_pairs(
         on_sphere, system.body_radius[np.where(on_sphere, p, 0)] - 0.5 * overlap, 0.0
     )
     zeros = np.zeros((system.n_walls, 3))
-    v_half, w_half, v_pred, w_pred = (np.concatenate([v, zeros]) for v in velocities)
+    v_half, w_half = (np.concatenate([v, zeros]) for v in velocities)
 
     def contact_point_velocity(v, w):
         """Velocity of p's surface relative to i's at the contact point."""
         return v[p] - v[i] - cross(lever_i[:, None] * w[i] + lever_p[:, None] * w[p], normal)
 
-    relative_pred = contact_point_velocity(v_pred, w_pred)
+    relative = contact_point_velocity(v_half, w_half)
     return Pairs(
         i=i,
         partner=p,
@@ -280,9 +278,8 @@ def live_pairs(
         shear=effective_modulus(system.body_shear_compliance[i], system.body_shear_compliance[p]),
         lever_i=lever_i,
         lever_p=lever_p,
-        relative_half=contact_point_velocity(v_half, w_half),
-        relative_pred=relative_pred,
-        approach_rate=-dot(relative_pred, normal),
+        relative=relative,
+        approach_rate=-dot(relative, normal),
         rolling_half=w_half[i] - w_half[p],
         twist=0.5 * dot(w_half[i] + w_half[p], normal) * dt,
     )
@@ -292,7 +289,6 @@ class NormalForces(NamedTuple):
     force: np.ndarray  # F_n, repulsive positive, 0 when not touching (integrated: onset-weighted)
     elastic: np.ndarray  # its elastic part
     energy: np.ndarray
-    damping_power: np.ndarray  # (F_n − F_el) δ̇ >= 0
     onset: np.ndarray  # the dashpot weight, reused by the tangential dashpot
     reported: np.ndarray  # F_n = F_el + c_n δ̇ at this instant (weight 1), for the tables
 
@@ -326,9 +322,7 @@ def normal_forces(system: System, pairs: Pairs, dt: float) -> NormalForces:
     reported = np.where(
         touching, normal_contact_force(elastic, c_n * rate, system.tension_at_separation), 0.0
     )
-    return NormalForces(
-        force, elastic, energy, np.where(touching, (force - elastic) * rate, 0.0), onset, reported
-    )
+    return NormalForces(force, elastic, energy, onset, reported)
 
 
 def tangential_stiffness(system: System, pairs: Pairs):
@@ -344,8 +338,8 @@ class SpringForces(NamedTuple):
     force: np.ndarray  # on the partner (tangential) or on i (rolling)
     spring: np.ndarray  # the spring's stored force or moment, for the history
     energy: np.ndarray
-    damping_power: np.ndarray  # sticking dashpot
-    sliding_power: np.ndarray  # a sliding contact's dashpot share (friction)
+    sticking_dashpot: np.ndarray  # (M, 3) the dashpot's share of a sticking contact's force
+    sliding_dashpot: np.ndarray  # (M, 3) its share of a sliding one's (friction dissipates it)
     loss: float  # slip, shrinking and deleted springs, this step
     reported: np.ndarray  # the force at this instant, dashpot without onset weight (tables)
 
@@ -379,18 +373,18 @@ def friction_forces(
     carried, rescale_loss = rescale_on_shrinking(
         _carried(history.tangential_force, pairs, history), previous_k_t, k_t
     )
-    tangential_pred = tangential_part(pairs.relative_pred, pairs.normal)
+    tangential_velocity = tangential_part(pairs.relative, pairs.normal)
     if system.tangential_damping:
         law = (
             hooke_damping_coefficient
             if system.normal_model == "hooke"
             else hertz_damping_coefficient
         )
-        unweighted = -law(system.zeta, k_t, pairs.mass)[:, None] * tangential_pred
+        unweighted = -law(system.zeta, k_t, pairs.mass)[:, None] * tangential_velocity
     else:
-        unweighted = np.zeros_like(tangential_pred)
+        unweighted = np.zeros_like(tangential_velocity)
     dashpot = onset[:, None] * unweighted
-    increment = tangential_part(pairs.relative_half, pairs.normal) * dt
+    increment = tangential_velocity * dt
     force, spring, dashpot, slipping, slip_loss = coulomb_spring(
         carried, k_t, increment, dashpot, system.friction * pressing
     )
@@ -401,14 +395,14 @@ def friction_forces(
     force, spring = np.where(keep, force, 0.0), np.where(keep, spring, 0.0)
     reported = np.where(keep, reported, 0.0)
     # what the dashpot's share of a sliding contact's force dissipates is friction, not damping
-    dashpot_power = np.where(pairs.touching, -dot(dashpot, tangential_pred), 0.0)
+    dashpot = np.where(keep, dashpot, 0.0)
     loss = np.where(pairs.touching, slip_loss + rescale_loss, 0.0).sum()
     return SpringForces(
         force,
         spring,
         np.where(pairs.touching, spring_energy(spring, k_t), 0.0),
-        np.where(slipping, 0.0, dashpot_power),
-        np.where(slipping, dashpot_power, 0.0),
+        np.where(slipping[:, None], 0.0, dashpot),
+        np.where(slipping[:, None], dashpot, 0.0),
         float(loss + history.tangential_energy[deleted].sum()),
         reported,
     )
@@ -434,7 +428,7 @@ def rolling_moments(
         rolling_moment_cap(system.rolling_friction, pairs.radius, pressing),
     )
     moment = np.where(pairs.touching[:, None], moment, 0.0)
-    zero = np.zeros(pairs.i.size)
+    zero = np.zeros((pairs.i.size, 3))
     loss = np.where(pairs.touching, slip_loss + rescale_loss, 0.0).sum()
     return SpringForces(
         moment,
@@ -481,8 +475,8 @@ def contact_forces(
         np.zeros((count, 3)),
         np.zeros((count, 3)),
         np.zeros(count),
-        np.zeros(count),
-        np.zeros(count),
+        np.zeros((count, 3)),
+        np.zeros((count, 3)),
         0.0,
         np.zeros((count, 3)),
     )
@@ -564,9 +558,11 @@ def contact_forces(
             "rolling": float(rolling.energy.sum()),
             "capillary": float(bridge_energy.sum()),
         },
-        power={
-            "contact_damping": float((normal.damping_power + friction.damping_power).sum()),
-            "friction": float(friction.sliding_power.sum()),
+        dashpots={
+            "contact_damping": _on_spheres(
+                pairs, (normal.force - normal.elastic)[:, None] * unit, friction.sticking_dashpot,
+                n),
+            "friction": _on_spheres(pairs, 0.0, friction.sliding_dashpot, n),
         },
         loss={"friction": friction.loss, "rolling": rolling.loss, "capillary": capillary_loss},
         revealed=revealed,
@@ -574,13 +570,36 @@ def contact_forces(
     )
 
 
+def _on_spheres(pairs: Pairs, normal_part, tangential_part, n: int):
+    """(force, torque) on each sphere of per-contact forces on the partner acting at the contact
+    point, a normal and a tangential part (the reaction −f on sphere i; the tangential part's
+    torques −(ℓ n) × f_t on i and on a partner sphere; the normal part has none)."""
+    on_sphere = pairs.partner < n
+    partner = pairs.partner[on_sphere]
+    lever_i = pairs.lever_i[:, None] * pairs.normal
+    lever_p = pairs.lever_p[:, None] * pairs.normal
+    on_partner = normal_part + tangential_part
+    force = sum_per_sphere(partner, on_partner[on_sphere], n) - sum_per_sphere(
+        pairs.i, on_partner, n)
+    torque = sum_per_sphere(pairs.i, -cross(lever_i, tangential_part), n) + sum_per_sphere(
+        partner, -cross(lever_p, tangential_part)[on_sphere], n)
+    return force, torque
+
+
+def dashpot_power(dashpots, velocity, spin) -> dict:
+    """Power the dashpots dissipate, −Σ (F·v + T·ω) over the spheres, with the velocities at the
+    instant the forces belong to (the full-step ones: then the ledger, integrated by the
+    trapezoidal rule, balances to O(dt²) like velocity Verlet's kinetic energy)."""
+    return {name: -float(np.einsum("ij,ij->", force, velocity) + np.einsum("ij,ij->", torque,
+                                                                             spin))
+            for name, (force, torque) in dashpots.items()}
+
+
 def evaluate(
     system: System,
     position,
-    velocity_half,
-    spin_half,
-    velocity_pred,
-    spin_pred,
+    velocity,
+    spin,
     neighbours: NeighbourList,
     history: ContactHistory,
     bond_state: BondState | None,
@@ -588,14 +607,14 @@ def evaluate(
 ) -> Evaluation:
     """Contacts, bridges and bonds at one instant, summed onto the spheres (module docstring)."""
     n = system.n_spheres
-    velocities = (velocity_half, spin_half, velocity_pred, spin_pred)
+    velocities = (velocity, spin)
     contacts = contact_forces(system, position, velocities, neighbours, history, bond_state, dt)
     force, torque, reported = contacts.force, contacts.torque, contacts.reported_force
     new_bond_state, bonds_now = bond_state, None
     bond_energy = breakage_loss = 0.0
     if system.bonds is not None:
         new_bond_state, bonds_now = bond_forces(
-            system.bonds, bond_state, position, velocity_half, spin_half, dt
+            system.bonds, bond_state, position, velocity, spin, dt
         )
         bi, bj = system.bonds.i, system.bonds.j
         on_j = sum_per_sphere(bj, bonds_now.force_on_j, n)
@@ -620,7 +639,7 @@ def evaluate(
         tangential_force=contacts.tangential_force,
         capillary_force=contacts.capillary_force,
         elastic={**contacts.elastic, "bond": bond_energy},
-        power=contacts.power,
+        dashpots=contacts.dashpots,
         loss={**contacts.loss, "bond_breakage": breakage_loss - contacts.revealed},
         revealed=contacts.revealed,
         reported_force=reported,

@@ -49,3 +49,16 @@ def effective_mass(inverse_mass_a, inverse_mass_b, true_inverse_mass_a, true_inv
     moving = inverse_mass_a + inverse_mass_b
     true = true_inverse_mass_a + true_inverse_mass_b
     return 1.0 / np.where(moving > 0.0, moving, true)
+
+
+def contact_moduli(youngs_a, poisson_a, youngs_b, poisson_b):
+    """(E*, G*) of a contact between bodies a and b from their (E, ν) — E = inf is rigid — by the
+    compliance sums above: E* = [(1−ν_a²)/E_a + (1−ν_b²)/E_b]⁻¹, G* = [(2−ν_a)/G_a + (2−ν_b)/G_b]⁻¹.
+    Python floats for scalar arguments, arrays otherwise."""
+    modulus = effective_modulus(normal_compliance(youngs_a, poisson_a),
+                                normal_compliance(youngs_b, poisson_b))
+    shear = effective_modulus(shear_compliance(youngs_a, poisson_a),
+                              shear_compliance(youngs_b, poisson_b))
+    if np.ndim(modulus) == 0:
+        return float(modulus), float(shear)
+    return modulus, shear

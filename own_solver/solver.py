@@ -33,10 +33,9 @@ from .integrator import (
     drift,
     half_kick,
     local_damping,
-    predicted_velocity,
     viscous_damping,
 )
-from .interactions import Evaluation, empty_history
+from .interactions import Evaluation, dashpot_power, empty_history
 from .interactions import evaluate as evaluate_reference
 from .loads import load_forces
 from .neighbours import build_neighbour_list, needs_rebuild
@@ -88,11 +87,14 @@ ENERGY_COLUMNS = (
 )
 GROWTH_FACTOR = 10.0
 KERNELS = ("auto", "numpy", "numba")
-#: kernel="auto" takes the compiled path from this much work on (spheres x steps): importing
-#: numba and loading the cached kernels costs ~0.4 s per process, which the compiled loop
-#: (0.03-0.04 µs per particle-step against the reference's 0.17-0.5 µs) wins back from about
-#: 1-3e6 particle-steps; below, the numpy reference runs.
+#: kernel="auto" takes the compiled path from this much work on: importing numba and loading
+#: the cached kernels costs 0.5-0.8 s per process, which the compiled loop wins back from
+#: about 1-3e6 particle-steps in a bed (0.03-0.04 µs per particle-step against the reference's
+#: 0.17-0.5 µs) and from about 1 000 steps of a few spheres (the reference's numpy calls cost
+#: ~0.3 ms a step whatever N; measured: 2 000 steps of an impact 0.66 s numpy, 0.20 s numba
+#: with the import); below both, the numpy reference runs.
 AUTO_NUMBA_MIN_PARTICLE_STEPS = 2_000_000
+AUTO_NUMBA_MIN_STEPS = 1_000
 
 
 @dataclass
@@ -323,8 +325,8 @@ def choose_kernel(kernel: str, system: System, n_steps: int) -> str:
     reference, every scenario) or ``"numba"`` (the steps compiled, fast.Driver: no bonds, no
     liquid bridges). ``"auto"`` takes numba
     when it is installed, covers the scenario and the run has at least
-    ``AUTO_NUMBA_MIN_PARTICLE_STEPS`` sphere-steps; asking for ``"numba"`` where it cannot run
-    is an error."""
+    ``AUTO_NUMBA_MIN_PARTICLE_STEPS`` sphere-steps or ``AUTO_NUMBA_MIN_STEPS`` steps; asking
+    for ``"numba"`` where it cannot run is an error."""
     if kernel not in KERNELS:
         raise ModelError("kernel", kernel, f"must be one of {KERNELS}")
     if kernel == "numpy":
@@ -337,7 +339,8 @@ def choose_kernel(kernel: str, system: System, n_steps: int) -> str:
             raise ModelError("kernel", kernel, f"not available for this model: {reason}")
         return "numba"
     work = system.n_spheres * n_steps
-    use = not reason and work >= AUTO_NUMBA_MIN_PARTICLE_STEPS and fast.available()
+    worth = work >= AUTO_NUMBA_MIN_PARTICLE_STEPS or n_steps >= AUTO_NUMBA_MIN_STEPS
+    use = not reason and worth and fast.available()
     return "numba" if use else "numpy"
 
 
@@ -349,12 +352,13 @@ def run(
     force_dt: bool = False,
     max_overlap_m: float | None = None,
     skin_m: float | None = None,
+    max_contacts: int | None = None,
     progress=None,
     kernel: str = "auto",
 ) -> Result:
     """Integrate ``model`` for ``duration_s`` with step ``dt_s``; output at t = 0, every
-    ``output_every`` steps and at the end. ``max_overlap_m`` is passed to
-    :func:`critical_time_step`; ``skin_m`` is the Verlet skin (default 0.2 × the mean radius);
+    ``output_every`` steps and at the end. ``max_overlap_m`` and ``max_contacts`` are passed
+    to :func:`critical_time_step`; ``skin_m`` is the Verlet skin (default 0.2 × the mean radius);
     ``progress(step, n_steps, t_s)`` is called about a hundred times if given. ``kernel``
     chooses the step loop (:func:`choose_kernel`): ``"numpy"`` the readable reference,
     ``"numba"`` the compiled loop (the same forces, trajectory and ledger to round-off),
@@ -362,7 +366,7 @@ def run(
     it."""
     _check_run_arguments(dt_s, duration_s, output_every, skin_m)
     dt = float(dt_s)
-    estimate = critical_time_step(model, max_overlap_m)
+    estimate = critical_time_step(model, max_overlap_m, max_contacts)
     if dt > estimate.dt_crit_s and not force_dt:
         raise TimeStepError(dt, estimate.dt_crit_s)
     system = build_system(model)
@@ -384,7 +388,7 @@ def run(
     )
     gravity_force = system.mass[:, None] * system.gravity[None, :]
 
-    def total(evaluation, t, v_estimate, w_estimate):
+    def total(evaluation, t, v_half, w_half):
         """Unbalanced force (contacts, bonds, bridges, gravity, loads) with global damping."""
         applied = (
             load_forces(system.loads, t, system.n_spheres) if system.loads.sphere.size else 0.0
@@ -394,18 +398,16 @@ def run(
         damp_f = np.zeros_like(force)
         damp_t = np.zeros_like(torque)
         if system.local_damping > 0.0:
-            damp_f += local_damping(force, v_estimate, system.local_damping)
-            damp_t += local_damping(torque, w_estimate, system.local_damping)
+            damp_f += local_damping(force, v_half, system.local_damping)
+            damp_t += local_damping(torque, w_half, system.local_damping)
         if system.viscous_damping > 0.0:
-            damp_f += viscous_damping(v_estimate, system.inertial_mass, system.viscous_damping)
-            damp_t += viscous_damping(w_estimate, system.inertial_inertia, system.viscous_damping)
+            damp_f += viscous_damping(v_half, system.inertial_mass, system.viscous_damping)
+            damp_t += viscous_damping(w_half, system.inertial_inertia, system.viscous_damping)
         return force + damp_f, torque + damp_t, damp_f, damp_t, applied
 
     evaluation = evaluate(
         system,
         position,
-        velocity,
-        spin,
         velocity,
         spin,
         neighbours,
@@ -420,7 +422,8 @@ def run(
     def powers(evaluation, damp_f, damp_t, applied, velocity, spin):
         external = float((applied * velocity).sum()) if np.ndim(applied) else 0.0
         damping = -float((damp_f * velocity).sum() + (damp_t * spin).sum())
-        return {**evaluation.power, "global_damping": damping, "external": external}
+        return {**dashpot_power(evaluation.dashpots, velocity, spin), "global_damping": damping,
+                "external": external}
 
     dissipated = dict.fromkeys(DISSIPATED_TERMS, 0.0)
     external_work = 0.0
@@ -457,8 +460,6 @@ def run(
         t = step * dt
         v_half, w_half = half_kick(velocity, acc, dt), half_kick(spin, ang, dt)
         position = drift(position, v_half, dt)
-        v_pred = predicted_velocity(v_half, acc, dt)
-        w_pred = predicted_velocity(w_half, ang, dt)
         rebuild = needs_rebuild(position, neighbours)
         if rebuild:
             neighbours = build_neighbour_list(
@@ -469,14 +470,12 @@ def run(
             position,
             v_half,
             w_half,
-            v_pred,
-            w_pred,
             neighbours,
             evaluation.history,
             evaluation.bond_state,
             dt,
         )
-        force, torque, damp_f, damp_t, applied = total(evaluation, t, v_pred, w_pred)
+        force, torque, damp_f, damp_t, applied = total(evaluation, t, v_half, w_half)
         acc = acceleration(force, system.inertial_mass, system.fixed)
         ang = acceleration(torque, system.inertial_inertia, system.fixed)
         velocity, spin = half_kick(v_half, acc, dt), half_kick(w_half, ang, dt)

@@ -4,8 +4,10 @@
 #      (chromium for the report test, libosmesa6 for off-screen pyvista rendering, slurm-wlm
 #      and munge for the single-node SLURM test of the cluster executor, GNU time for the peak
 #      memory that `workbench bench` reports).
-#   2. A virtual environment at .venv with the workbench and its dependencies, including the
-#      pinned lammps and mpich wheels. Reinstalled only when pyproject.toml changes.
+#   2. A virtual environment at .venv with the workbench and its dependencies at the exact
+#      versions of requirements.lock (the pinned lammps and mpich wheels among them).
+#      Reinstalled only when pyproject.toml or requirements.lock changes; `make lock`
+#      (scripts/lock.sh) refreshes the lock from pyproject.toml's ranges.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -34,11 +36,17 @@ if [[ ! -x .venv/bin/python ]]; then
     "$PYTHON" -m venv .venv
 fi
 stamp=.venv/.workbench-installed
-want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+want=$(cat pyproject.toml requirements.lock | sha256sum | cut -d' ' -f1)
 if [[ ! -f $stamp || $(cat "$stamp") != "$want" ]]; then
-    echo "setup: installing the workbench and its dependencies into .venv (log: .venv/install.log)"
-    if ! { .venv/bin/python -m pip install -q --upgrade pip &&
-           .venv/bin/python -m pip install -q -e ".[test]"; } > .venv/install.log 2>&1; then
+    echo "setup: installing the workbench and its locked dependencies into .venv (log: .venv/install.log)"
+    # requirements.lock pins every package (pip, setuptools and wheel included), so every
+    # machine gets the same numpy, numba, pandas, ...; the project itself goes in on top,
+    # editable, built with the pinned setuptools (no build isolation: nothing unpinned).
+    pins() { grep -iE "^($1)==" requirements.lock; }
+    if ! { .venv/bin/python -m pip install -q $(pins 'pip|setuptools|wheel') &&
+           .venv/bin/python -m pip install -q -r requirements.lock &&
+           .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e . &&
+           .venv/bin/python -m pip check; } > .venv/install.log 2>&1; then
         tail -n 30 .venv/install.log >&2
         echo "setup: pip install failed; see .venv/install.log" >&2
         exit 1

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -21,6 +23,8 @@ from .profile import Config, load_config
 from .suite import default_suite
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_RUN = 0, 1, 2, 3
+#: A sweep of more values than this is refused (each value is a run on every engine).
+MAX_SWEEP_VALUES = 10_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -39,7 +43,8 @@ def parse_assignment(text: str, option: str = "--set") -> tuple[str, str]:
 
 
 def parse_sweep(text: str) -> tuple[str, list[str]]:
-    """``P=V1,V2,...`` or ``P=start:stop:count`` (count values, both ends included)."""
+    """``P=V1,V2,...`` or ``P=start:stop:count`` (count values, both ends included), at most
+    ``MAX_SWEEP_VALUES`` values, none twice."""
     name, value = parse_assignment(text, "--sweep")
     if ":" in value:
         parts = value.split(":")
@@ -49,14 +54,21 @@ def parse_sweep(text: str) -> tuple[str, list[str]]:
             start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
         except ValueError as exc:
             raise InputError("--sweep", text, "numbers start, stop and an integer count") from exc
-        if count < 2:
-            raise InputError("--sweep count", count, "an integer >= 2")
+        if not 2 <= count <= MAX_SWEEP_VALUES:
+            raise InputError("--sweep count", count, f"an integer in [2, {MAX_SWEEP_VALUES}]")
+        if not (math.isfinite(start) and math.isfinite(stop)) or start == stop:
+            raise InputError("--sweep", text, "finite, different start and stop")
         step = (stop - start) / (count - 1)
         values = [repr(start + k * step) if k < count - 1 else repr(stop) for k in range(count)]
         return name, values
     values = [v.strip() for v in value.split(",")]
     if any(not v for v in values):
         raise InputError("--sweep", text, "NAME=V1,V2,... with no empty value")
+    if len(values) > MAX_SWEEP_VALUES:
+        raise InputError("--sweep", f"{len(values)} values", f"at most {MAX_SWEEP_VALUES}")
+    twice = sorted({v for v in values if values.count(v) > 1})
+    if twice:
+        raise InputError("--sweep", text, "each value once", f"{twice[0]!r} appears twice")
     return name, values
 
 
@@ -106,8 +118,24 @@ def _sets(args) -> dict[str, str]:
     out: dict[str, str] = {}
     for text in args.set or []:
         name, value = parse_assignment(text)
+        if name in out:
+            raise InputError("--set", text, f"each parameter once ({name} is already set to "
+                             f"{out[name]!r})")
         out[name] = value
     return out
+
+
+def _sweeps(args, sets: dict[str, str]) -> list[tuple[str, list[str]]]:
+    sweeps = [parse_sweep(s) for s in args.sweep or []]
+    names = [n for n, _ in sweeps]
+    for name in names:
+        if names.count(name) > 1:
+            raise InputError("--sweep", name, "each parameter swept once (give all its values "
+                             "in one --sweep)")
+        if name in sets:
+            raise InputError("--sweep", name, f"a parameter not also given with --set "
+                             f"({name}={sets[name]})")
+    return sweeps
 
 
 def cmd_explain(args) -> int:
@@ -182,6 +210,9 @@ def _variants_factory(sets: dict[str, str], sweeps: list[tuple[str, list[str]]])
 
 def _select_engines(args, config: Config):
     if args.engine:
+        twice = sorted({n for n in args.engine if args.engine.count(n) > 1})
+        if twice:
+            raise InputError("--engine", twice[0], "each engine once")
         engines = []
         for name in args.engine:
             engine = get_engine(check_engine_name(name), config)
@@ -218,15 +249,46 @@ def _positive_int(option: str, value, *, allow_none: bool = True) -> int | None:
     return value
 
 
+def _output_dir(text: str | None) -> Path:
+    """The --out folder: it must be a writable folder or creatable as one (and its ``runs``
+    a folder); nothing is created here, so bad input writes nothing."""
+    out = Path(text or f"results/run-{time.strftime('%Y%m%d-%H%M%S')}")
+    shown = str(out)
+    try:
+        if out.exists() and not out.is_dir():
+            raise InputError("--out", shown, "a folder (this is an existing file)")
+        if (out / "runs").exists() and not (out / "runs").is_dir():
+            raise InputError("--out", shown, "a results folder whose runs/ is a folder (here "
+                             "runs is a file)")
+        probe = out
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+            raise InputError("--out", shown, "a folder this user can write (or create)",
+                             f"{probe} is not writable")
+        if probe.resolve().parts[:2] in (("/", "proc"), ("/", "sys")):
+            raise InputError("--out", shown, "a folder outside /proc and /sys")
+    except (OSError, ValueError) as exc:
+        raise InputError("--out", shown, "a usable folder path", str(exc)) from exc
+    return out
+
+
 def cmd_run(args) -> int:
-    import math
-    import os
     import signal
 
     from comparisons.report import complete_summary, write_reports
 
     from .executors import SlurmOptions, make_executor
-    from .runner import Progress, Runner, RunSettings, exit_status, mpi_capable, plan, write_summary
+    from .runner import (
+        Progress,
+        Runner,
+        RunSettings,
+        exit_status,
+        expand,
+        mpi_capable,
+        plan_variants,
+        write_summary,
+    )
 
     # runner options first: a bad one is refused before any engine is probed
     ranks = _positive_int("--mpi-ranks", args.mpi_ranks, allow_none=False)
@@ -244,43 +306,59 @@ def cmd_run(args) -> int:
           or args.slurm_time_min != 60):
         raise InputError("--slurm-*", "(with --executor local)",
                          "SLURM options only with --executor slurm")
+    out = _output_dir(args.out)
     config = _config(args)
     sets = _sets(args)
-    sweeps = [parse_sweep(s) for s in args.sweep or []]
-    if args.cases:  # every case and parameter validated before any engine is even probed
-        plan(args.cases, [], _variants_factory(sets, sweeps))
+    sweeps = _sweeps(args, sets)
+    say = Progress(sys.stdout).message
+    # every case and parameter validated, each variant built once, before any engine is probed
+    if args.cases:
+        variants = plan_variants(args.cases, _variants_factory(sets, sweeps), progress=say)
     elif sets or sweeps:
         raise InputError("--set/--sweep", "(no CASE)", "name a CASE to set parameters of")
+    else:
+        variants = []
+        for case_name, variant_list in default_suite():
+            variants += plan_variants([case_name], lambda case, vl=variant_list: vl)
     engines = _select_engines(args, config)
     if ranks > 1:
         serial = [e.name for e in engines if not mpi_capable(e)]
         if args.engine and serial:
             raise InputError("--mpi-ranks", ranks, "1 for engines without MPI; MPI runs on "
                              "liggghts and lammps", f"not on {', '.join(serial)}")
+    if args.engine:  # an engine asked for by name must be able to run every variant's length
+        for v in variants:
+            for engine in engines:
+                why = engine.step_limit(v.scenario)
+                if why:
+                    raise InputError(f"{v.case} {v.variant} on {engine.name}", why,
+                                     f"a run of at most {engine.max_steps} steps",
+                                     "shorten duration_s or use a larger time step")
     if jobs is None:  # default: every core busy, none oversubscribed
         jobs = max(1, (os.cpu_count() or 1) // ranks)
-    if args.cases:
-        specs = plan(args.cases, engines, _variants_factory(sets, sweeps))
-    else:
-        specs = []
-        for case_name, variant_list in default_suite():
-            specs += plan([case_name], engines, lambda case, vl=variant_list: vl)
-    out = Path(args.out or f"results/run-{time.strftime('%Y%m%d-%H%M%S')}")
+    specs = expand(variants, engines)
     executor = make_executor(args.executor, jobs=jobs, out_dir=out.resolve(), slurm=slurm_opts)
+    runner = Runner(out, config, jobs=jobs, timeout_s=args.timeout, force=args.force,
+                    settings=RunSettings(mpi_ranks=ranks), executor=executor,
+                    progress=Progress(sys.stdout))
+    for warning in runner.timeout_warnings(specs):
+        print(f"workbench: warning: {warning}", flush=True)
+    earlier = runner.earlier_runs(specs)
     out.mkdir(parents=True, exist_ok=True)
     mpi = f", {ranks} MPI ranks on liggghts/lammps" if ranks > 1 else ""
     print(f"workbench: {len(specs)} runs on {', '.join(e.name for e in engines)} -> {out} "
           f"({args.executor}, {jobs} at a time{mpi})", flush=True)
-    runner = Runner(out, config, jobs=jobs, timeout_s=args.timeout, force=args.force,
-                    settings=RunSettings(mpi_ranks=ranks), executor=executor,
-                    progress=Progress(sys.stdout))
+    if earlier:
+        print(f"workbench: {out} holds {len(earlier)} runs of earlier commands; they are "
+              "re-checked and kept in its summary and reports (a new --out starts afresh)",
+              flush=True)
 
     def _terminate(signum, frame):  # SIGTERM (kill, a batch system) stops like Ctrl-C
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        summary = runner.run_all(specs)
+        summary = runner.run_all(specs + earlier)
     except KeyboardInterrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break this
         if runner.partial is not None:
@@ -396,16 +474,46 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run a command; every failure ends in one line on stderr and an exit status, never a
+    traceback: 2 bad input, 3 a run or the machine failed (a full disk, an unreadable file), or
+    an internal error, whose traceback is kept in a file the line names."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
         return args.func(args)
     except InputError as exc:
-        print(f"workbench: bad input: {exc}", file=sys.stderr)
+        print(f"workbench: bad input: {_one_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except WorkbenchError as exc:
         print(f"workbench: {exc}", file=sys.stderr)
+        return EXIT_RUN
+    except KeyboardInterrupt:
+        print("workbench: interrupted", file=sys.stderr)
+        return EXIT_RUN
+    except OSError as exc:  # the machine said no: ENOSPC, EROFS, EACCES on a results folder
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"workbench: could not read or write a file{where}: "
+              f"{exc.strerror or _one_line(exc)}; nothing more was done", file=sys.stderr)
+        return EXIT_RUN
+    except MemoryError:
+        print("workbench: out of memory; the request is too large for this machine",
+              file=sys.stderr)
+        return EXIT_RUN
+    except Exception as exc:  # a bug: say so in one line, keep the traceback as evidence
+        import tempfile
+        import traceback
+
+        fd, path = tempfile.mkstemp(prefix="workbench-error-", suffix=".txt")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"argv: {list(sys.argv if argv is None else argv)!r}\n")
+            traceback.print_exc(file=fh)
+        print(f"workbench: internal error {type(exc).__name__}: {_one_line(exc)} (a bug; the "
+              f"traceback is in {path})", file=sys.stderr)
         return EXIT_RUN
 
 

@@ -13,6 +13,8 @@ The file is, first that exists: ``--config PATH`` on the command line, ``$WORKBE
 
 from __future__ import annotations
 
+import difflib
+import math
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -53,20 +55,27 @@ class Config:
         return self.profiles.get(engine, Profile(engine))
 
 
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except (OSError, ValueError):  # a NUL in the name, a path too long
+        return False
+
+
 def config_path(explicit: str | os.PathLike | None = None) -> Path | None:
     if explicit:
         path = Path(explicit)
-        if not path.is_file():
+        if not _is_file(path):
             raise ConfigError("--config", str(path), "an existing TOML file")
         return path
     env = os.environ.get("WORKBENCH_CONFIG")
     if env:
         path = Path(env)
-        if not path.is_file():
+        if not _is_file(path):
             raise ConfigError("WORKBENCH_CONFIG", env, "the path of an existing TOML file")
         return path
     for candidate in (Path("workbench.toml"), Path.home() / ".config/workbench/config.toml"):
-        if candidate.is_file():
+        if _is_file(candidate):
             return candidate
     return None
 
@@ -78,8 +87,16 @@ def load_config(explicit: str | os.PathLike | None = None, *,
         return Config()
     try:
         data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(path), "(file)", "valid TOML", str(exc)) from exc
+    except OSError as exc:
+        raise ConfigError(str(path), "(file)", "a readable TOML file", str(exc)) from exc
+    unknown_tables = sorted(set(data) - {"engines"})
+    if unknown_tables:
+        close = difflib.get_close_matches(unknown_tables[0], ["engines"], n=1)
+        raise ConfigError(f"{path}: [{unknown_tables[0]}]", unknown_tables[0],
+                          "the table [engines.NAME], the only top-level table",
+                          f"did you mean [{close[0]}]?" if close else "")
     engines = data.get("engines", {})
     if not isinstance(engines, dict):
         raise ConfigError(f"{path}: engines", engines, "a table [engines.NAME]")
@@ -87,7 +104,9 @@ def load_config(explicit: str | os.PathLike | None = None, *,
     for name, table in engines.items():
         where = f"{path}: [engines.{name}]"
         if known_engines and name not in known_engines:
-            raise ConfigError(where, name, f"one of {', '.join(known_engines)}")
+            close = difflib.get_close_matches(name, known_engines, n=1)
+            raise ConfigError(where, name, f"one of {', '.join(known_engines)}",
+                              f"did you mean [engines.{close[0]}]?" if close else "")
         if not isinstance(table, dict):
             raise ConfigError(where, table, "a table of settings")
         unknown = set(table) - ENGINE_KEYS
@@ -95,21 +114,33 @@ def load_config(explicit: str | os.PathLike | None = None, *,
             raise ConfigError(f"{where} key", sorted(unknown)[0],
                               f"one of {', '.join(sorted(ENGINE_KEYS))}")
         exe = table.get("executable")
-        if exe is not None and not isinstance(exe, str):
-            raise ConfigError(f"{where} executable", exe, "a path string")
+        if exe is not None and not _text(exe):
+            raise ConfigError(f"{where} executable", exe, "a non-empty path string")
         launcher = table.get("launcher", [])
-        if isinstance(launcher, str) or not all(isinstance(a, str) for a in launcher):
-            raise ConfigError(f"{where} launcher", launcher, "a list of strings")
+        if not isinstance(launcher, list) or not all(_text(a) for a in launcher):
+            raise ConfigError(f"{where} launcher", launcher, "a list of non-empty strings")
         env = table.get("env", {})
-        if not isinstance(env, dict) or not all(isinstance(v, str) for v in env.values()):
-            raise ConfigError(f"{where} env", env, "a table of string values")
+        if not isinstance(env, dict) or not all(
+                _text(k) and "=" not in k and isinstance(v, str) and "\0" not in v
+                for k, v in env.items()):
+            raise ConfigError(f"{where} env", env, "a table of NAME = \"value\" strings (no "
+                              "'=' in a name, no NUL character)")
         threads = table.get("threads", 1)
-        if not isinstance(threads, int) or threads < 1:
-            raise ConfigError(f"{where} threads", threads, "an integer >= 1")
+        if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= 4096:
+            raise ConfigError(f"{where} threads", threads, "an integer in [1, 4096]")
         timeout = table.get("timeout_s")
-        if timeout is not None and (not isinstance(timeout, int | float) or timeout <= 0):
-            raise ConfigError(f"{where} timeout_s", timeout, "a positive number of seconds")
+        if timeout is not None and (isinstance(timeout, bool)
+                                    or not isinstance(timeout, int | float)
+                                    or not math.isfinite(timeout) or timeout <= 0):
+            raise ConfigError(f"{where} timeout_s", timeout,
+                              "a positive finite number of seconds")
         profiles[name] = Profile(engine=name, executable=exe, launcher=tuple(launcher),
                                  env=tuple(sorted(env.items())), threads=threads,
-                                 timeout_s=timeout, source=str(path))
+                                 timeout_s=None if timeout is None else float(timeout),
+                                 source=str(path))
     return Config(profiles=profiles, path=path)
+
+
+def _text(value) -> bool:
+    """A non-empty string without NUL (which no path, argument or variable may hold)."""
+    return isinstance(value, str) and bool(value.strip()) and "\0" not in value

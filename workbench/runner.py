@@ -26,7 +26,7 @@ from typing import Any, TextIO
 from . import __version__
 from .cases import get_case
 from .engines import Engine, get_engine
-from .engines.base import InputBundle, output_tail, reset_interrupt
+from .engines.base import InputBundle, Support, output_tail, reset_interrupt
 from .errors import EngineRunError, InputError, WorkbenchError
 from .profile import Config
 from .scenario import Scenario
@@ -43,7 +43,7 @@ from .store import (
     run_dir_name,
     run_key,
 )
-from .timestep import critical_time_step
+from .trajectory import Trajectory
 
 SUMMARY_SCHEMA_VERSION = 1
 #: Per-run timeout when neither --timeout nor the engine profile's timeout_s sets one: long
@@ -115,32 +115,66 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-def plan(case_names: Sequence[str], engines: Sequence[Engine],
-         variants: Callable[[Any], list[dict[str, Any]]]) -> list[RunSpec]:
-    """Every (variant, engine) pair, in the order requested; raises InputError on bad input."""
-    specs = []
+@dataclass(frozen=True)
+class Variant:
+    """One case variant, resolved, built and checked against dt_crit (no engine yet)."""
+
+    case: str
+    variant: str
+    params: dict[str, Any]
+    scenario: Scenario
+    expect_unstable: bool
+
+
+#: Planning many variants says how far it got every this many.
+PLAN_PROGRESS_EVERY = 500
+
+
+def plan_variants(case_names: Sequence[str], variants: Callable[[Any], list[dict[str, Any]]],
+                  progress: Callable[[str], None] | None = None) -> list[Variant]:
+    """Every variant of the cases, in the order requested, each built once; raises InputError
+    on bad input, including two requested variants that are the same run (``0`` and ``-0``)."""
+    out = []
     for name in case_names:
         case = get_case(name)
-        for overrides in variants(case):
+        requested = variants(case)
+        seen: dict[str, dict[str, Any]] = {}
+        for k, overrides in enumerate(requested):
+            if progress and len(requested) > PLAN_PROGRESS_EVERY and k % PLAN_PROGRESS_EVERY == 0:
+                progress(f"workbench: planning {case.name}: {k}/{len(requested)} variants")
             try:
                 params = case.resolve(overrides)
-                scenario = case.build(params)
-                dt_crit = critical_time_step(scenario).dt_crit_s
+                scenario, est = case.plan(params)
             except InputError:
                 raise
-            except (ArithmeticError, ValueError) as exc:
+            except (ArithmeticError, ValueError, RuntimeError) as exc:
                 # a value inside a parameter's declared range that the case still cannot
                 # compute with (an overflow): bad input naming what was set, not a traceback
                 raise InputError(", ".join(sorted(overrides)) or "(defaults)",
                                  ", ".join(f"{k}={v}" for k, v in sorted(overrides.items())),
                                  f"values case {case.name} can compute a scenario from",
                                  f"{type(exc).__name__}: {exc}") from exc
-            expect_unstable = bool(scenario.force_dt and scenario.dt_s > dt_crit)
             variant = case.variant(params)
-            for engine in engines:
-                specs.append(RunSpec(case.name, variant, params, engine.name, scenario,
-                                     expect_unstable))
-    return specs
+            if variant in seen:
+                raise InputError("--sweep/--set", f"{seen[variant]} and {overrides}",
+                                 "distinct variants of a case",
+                                 f"both are the variant {variant!r} of {case.name}")
+            seen[variant] = overrides
+            out.append(Variant(case.name, variant, params, scenario,
+                               bool(scenario.force_dt and scenario.dt_s > est.dt_crit_s)))
+    return out
+
+
+def expand(variants: Sequence[Variant], engines: Sequence[Engine]) -> list[RunSpec]:
+    """Every (variant, engine) pair, variants in order, engines in the order given."""
+    return [RunSpec(v.case, v.variant, v.params, engine.name, v.scenario, v.expect_unstable)
+            for v in variants for engine in engines]
+
+
+def plan(case_names: Sequence[str], engines: Sequence[Engine],
+         variants: Callable[[Any], list[dict[str, Any]]]) -> list[RunSpec]:
+    """Every (variant, engine) pair, in the order requested; raises InputError on bad input."""
+    return expand(plan_variants(case_names, variants), engines)
 
 
 def mpi_capable(engine: Engine) -> bool:
@@ -276,7 +310,8 @@ class Runner:
         summation order), threads, the launcher. The timeout is not here: it decides only
         whether a run finishes, and a run that timed out is redone, never reused."""
         return {"mpi_ranks": self.ranks_of(engine), "threads": engine.profile.threads,
-                "launcher": list(engine.profile.launcher)}
+                "launcher": list(engine.profile.launcher), "env": dict(engine.profile.env),
+                "build": engine.identity()}
 
     # --- prepare: the pure stages ---------------------------------------------------------
     def prepare(self, spec: RunSpec) -> Prepared | RunOutcome:
@@ -300,6 +335,8 @@ class Runner:
             native = {"error": repr(exc)}
         base["native_parameters"] = native
         support = engine.supports(spec.scenario)
+        if support.ok and engine.step_limit(spec.scenario):
+            support = Support(False, engine.step_limit(spec.scenario))
         if not support.ok:
             base.update(status="unsupported", reason=support.reason)
             return self._finish_unrun(case, spec, base)
@@ -318,15 +355,70 @@ class Runner:
                     threads=settings["threads"], timeout_s=timeout)
         return Prepared(spec, bundle, key, run_dir, base, timeout)
 
+    def timeout_warnings(self, specs: Sequence[RunSpec]) -> list[str]:
+        """One line per run expected to outlast its timeout at the engine's measured speed."""
+        out = []
+        for spec in specs:
+            engine = self.engine(spec.engine)
+            timeout = self.timeout_s or engine.profile.timeout_s or DEFAULT_TIMEOUT_S
+            expected = engine.estimated_run_s(spec.scenario)
+            if expected > timeout:
+                out.append(f"{spec.case} {spec.variant} on {spec.engine}: "
+                           f"{spec.scenario.n_steps} steps of {len(spec.scenario.spheres)} "
+                           f"spheres should take about {expected:.3g} s here, beyond the "
+                           f"timeout of {timeout:g} s (--timeout or timeout_s in the config)")
+        return out
+
+    def earlier_runs(self, specs: Sequence[RunSpec]) -> list[RunSpec]:
+        """The runs of earlier commands recorded in this folder's summary.json that this
+        command does not run again: planned anew from their parameters, so that run_all
+        reuses and re-checks them (dropped when their case or parameters no longer plan)."""
+        try:
+            summary = load_summary(self.out_dir)
+        except InputError:
+            return []
+        mine = {(s.case, s.variant, s.engine) for s in specs}
+        known = {}
+        for run in summary["runs"]:
+            key = (run["case"], run["variant"], run["engine"])
+            if key not in mine and key not in known and run.get("status") != "unsupported":
+                known[key] = run
+        out = []
+        for (case, _, engine_name), run in known.items():
+            params = run.get("params") or {}
+            try:
+                variants = plan_variants([case], lambda c, p=params: [p])
+                engine = self.engine(engine_name)
+            except (InputError, KeyError, TypeError, ValueError):
+                continue
+            if engine.available():
+                out += expand(variants, [engine])
+        return out
+
     def reusable(self, prep: Prepared) -> RunOutcome | None:
-        """The stored outcome of a finished run with the same key (ok or unstable)."""
+        """A finished run with the same key (ok or unstable), re-analysed: only the engine run
+        is cached; its observables and checks are computed again from the stored tables with
+        the current case, so a changed tolerance or reference changes the verdict (the summary
+        holds the new analysis; the run's own run.json keeps the record of the run as it ran).
+        None when there is nothing to reuse."""
         if self.force:
             return None
         done = read_run(prep.run_dir)
-        if done is not None and done.get("status") in REUSABLE_STATUSES \
-                and done.get("key") == prep.key:
-            return RunOutcome(done["record"], done["checks"], reused=True)
-        return None
+        if done is None or done.get("status") not in REUSABLE_STATUSES \
+                or done.get("key") != prep.key:
+            return None
+        record = dict(done["record"])
+        record.update({k: prep.base[k] for k in ("variant", "params", "native_parameters")})
+        trajectory = None
+        if record["status"] == "ok":
+            try:
+                trajectory = Trajectory.load(prep.run_dir)
+            except (OSError, ValueError) as exc:  # tables gone or unreadable: run it again
+                self.progress.message(f"workbench: {prep.run_dir.name}: stored tables "
+                                      f"unreadable ({exc}); running it again")
+                return None
+        record, checks = self._analyse(prep.spec, record, trajectory)
+        return RunOutcome(_jsonable(record), _jsonable(checks), reused=True)
 
     # --- execute: spawn, read, check --------------------------------------------------------
     def execute(self, spec: RunSpec) -> RunOutcome:
@@ -349,7 +441,6 @@ class Runner:
 
     def _run(self, prep: Prepared) -> RunOutcome:
         spec = prep.spec
-        case = get_case(spec.case)
         engine = self.engine(spec.engine)
         record = dict(prep.base)
         started = time.time()
@@ -399,6 +490,19 @@ class Runner:
             self._write_record(prep, record, [], done=False)
             return RunOutcome(_jsonable(record), [])
 
+        record, checks = self._analyse(spec, record, trajectory)
+        record = _jsonable(record)
+        checks = _jsonable(checks)
+        self._write_record(prep, record, checks, done=True)
+        return RunOutcome(record, checks)
+
+    def _analyse(self, spec: RunSpec, record: dict, trajectory: Trajectory | None
+                 ) -> tuple[dict, list[dict[str, Any]]]:
+        """The observe and check stages: observables from the tables, checks against the
+        case's references and tolerances (and the stability check of a variant above dt_crit);
+        error rows for a run that gave no tables."""
+        case = get_case(spec.case)
+        record = dict(record)
         checks: list[dict[str, Any]] = []
         if trajectory is not None:
             try:
@@ -413,10 +517,7 @@ class Runner:
         if record["status"] in ("error", "timeout", "unstable") and not any(
                 c["observable"] == "stability" for c in checks):
             checks = [self._error_check(spec, obs.name, record) for obs in case.observables]
-        record = _jsonable(record)
-        checks = _jsonable(checks)
-        self._write_record(prep, record, checks, done=True)
-        return RunOutcome(record, checks)
+        return record, checks
 
     def record_failure(self, prep: Prepared, status: str, reason: str, evidence: str = "",
                        *, done: bool = True) -> RunOutcome:
@@ -566,21 +667,41 @@ def write_summary(out_dir: Path, summary: dict[str, Any]) -> Path:
 
 def exit_status(summary: dict[str, Any], specs: Sequence[RunSpec]) -> int:
     """3 some run errored, timed out, was interrupted or went unstable unexpectedly;
-    1 some check failed; 0 otherwise."""
+    1 some check failed; 0 otherwise — over the runs of ``specs`` (the command just run; runs
+    of earlier commands kept in the same folder are reported, not counted)."""
+    mine = {(s.case, s.variant, s.engine) for s in specs}
     expected = {(s.case, s.variant, s.engine) for s in specs if s.expect_unstable}
     for run in summary["runs"]:
+        key = (run["case"], run["variant"], run["engine"])
+        if key not in mine:
+            continue
         status = run["status"]
         if status in FAILED_STATUSES:
             return 3
-        if status == "unstable" and (run["case"], run["variant"], run["engine"]) not in expected:
+        if status == "unstable" and key not in expected:
             return 3
-    if any(c["verdict"] == "fail" for c in summary["checks"]):
+    if any(c["verdict"] == "fail" and (c["case"], c["variant"], c["engine"]) in mine
+           for c in summary["checks"]):
         return 1
     return 0
 
 
 def load_summary(out_dir: Path) -> dict[str, Any]:
+    """The summary.json of a results folder, checked for the fields the reports need."""
     path = Path(out_dir) / "summary.json"
-    if not path.exists():
+    if not path.is_file():
         raise InputError("DIR", str(out_dir), "a results directory containing summary.json")
-    return json.loads(path.read_text())
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(str(path), "(file)", "a complete summary.json (strict JSON)",
+                         f"it cannot be read: {exc}; rerun the command that wrote it") from exc
+    if not (isinstance(data, dict) and isinstance(data.get("runs"), list)
+            and isinstance(data.get("checks"), list)
+            and all(isinstance(r, dict) and {"case", "variant", "engine", "status"} <= set(r)
+                    for r in data["runs"])
+            and all(isinstance(c, dict) and {"case", "variant", "engine", "verdict"} <= set(c)
+                    for c in data["checks"])):
+        raise InputError(str(path), "(file)", "a summary.json with runs and checks lists "
+                         "(schema_version 1)")
+    return data

@@ -12,9 +12,12 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from .errors import InputError
+
+if TYPE_CHECKING:
+    import own_solver as dem
 
 Vector = tuple[float, float, float]
 
@@ -265,6 +268,8 @@ class Scenario:
     ``output_every`` is the number of time steps between output rows. ``max_overlap_m`` is the
     largest overlap the case expects (it sets the Hertz stiffness in the critical time step).
     ``local_damping`` is Cundall's non-viscous global damping coefficient (0 = none).
+    ``max_contacts`` is the most contacts one sphere is expected to carry at once (None: 12, the
+    most equal spheres that can touch one); with ``max_overlap_m`` it sets the critical step.
     """
 
     name: str
@@ -282,6 +287,7 @@ class Scenario:
     capillary: Capillary | None = None
     local_damping: float = 0.0
     max_overlap_m: float | None = None
+    max_contacts: int | None = None
     force_dt: bool = False
     labels: tuple[tuple[str, str], ...] = field(default=())
 
@@ -316,12 +322,18 @@ class Scenario:
         _positive("dt_s", self.dt_s)
         _positive("duration_s", self.duration_s)
         if not self.duration_s / self.dt_s <= MAX_STEPS:
-            raise InputError("dt_s", self.dt_s, f"a time step that runs duration_s = "
-                             f"{self.duration_s!r} s in at most {MAX_STEPS:.0e} steps")
+            raise InputError("n_steps", f"{self.duration_s / self.dt_s:.3g}",
+                             f"at most {MAX_STEPS:.0e} steps (duration_s / dt_s = "
+                             f"{self.duration_s:.6g} s / {self.dt_s:.6g} s), more than any "
+                             "engine runs")
         if int(self.output_every) < 1:
             raise InputError("output_every", self.output_every, "an integer >= 1")
         object.__setattr__(self, "gravity_m_s2", _vector("gravity_m_s2", self.gravity_m_s2))
         _in_range("local_damping", self.local_damping, 0.0, 1.0, high_open=True)
+        if self.max_contacts is not None and (isinstance(self.max_contacts, bool)
+                                              or int(self.max_contacts) != self.max_contacts
+                                              or self.max_contacts < 1):
+            raise InputError("max_contacts", self.max_contacts, "an integer >= 1, or None")
 
     # --- lookups -------------------------------------------------------------------------
     def material(self, name: str) -> Material:
@@ -368,6 +380,7 @@ class Scenario:
             capillary=Capillary(**d["capillary"]) if d["capillary"] else None,
             local_damping=d["local_damping"],
             max_overlap_m=d["max_overlap_m"],
+            max_contacts=d.get("max_contacts"),
             force_dt=d["force_dt"],
             labels=tuple(tuple(p) for p in d["labels"]),
         )
@@ -402,3 +415,65 @@ def _decode(obj: Any) -> Any:
     if isinstance(obj, list):
         return [_decode(v) for v in obj]
     return obj
+
+
+def to_model(scenario: Scenario) -> dem.Model:
+    """Translate the engine-neutral scenario into own_solver's structure-of-arrays model (the
+    physics core: the critical time step and the own engine both work on it)."""
+    import numpy as np
+
+    import own_solver as dem
+
+    names = [m.name for m in scenario.materials]
+    index = {n: k for k, n in enumerate(names)}
+    spheres = scenario.spheres
+    model_spheres = dem.Spheres(
+        id=np.array([s.id for s in spheres], dtype=np.int64),
+        position_m=np.array([s.position_m for s in spheres], dtype=float),
+        velocity_m_s=np.array([s.velocity_m_s for s in spheres], dtype=float),
+        angular_velocity_rad_s=np.array([s.angular_velocity_rad_s for s in spheres],
+                                        dtype=float),
+        radius_m=np.array([s.radius_m for s in spheres], dtype=float),
+        density_kg_m3=np.array([s.density_kg_m3 for s in spheres], dtype=float),
+        material=np.array([index[s.material] for s in spheres], dtype=np.int64),
+        fixed=np.array([s.fixed for s in spheres], dtype=bool),
+    )
+    materials = tuple(dem.Material(youngs_modulus_Pa=m.youngs_modulus_Pa,
+                                   poisson_ratio=m.poisson_ratio) for m in scenario.materials)
+    walls = tuple(dem.Wall(point_m=w.point_m, normal=w.normal, material=index[w.material])
+                  for w in scenario.walls)
+    law = scenario.contact
+    contact = dem.ContactLaw(
+        normal_model=law.normal_model, normal_stiffness_N_m=law.normal_stiffness_N_m,
+        tangential_stiffness_N_m=None, restitution=law.restitution, friction=law.friction,
+        rolling_friction=law.rolling_friction,
+        tension_at_separation=law.tension_at_separation, damping_law=law.damping_law,
+        tangential_damping=law.tangential_damping)
+    row = {s.id: k for k, s in enumerate(spheres)}
+    bonds = None
+    if scenario.bonds:
+        bm = scenario.bond_material
+        i = np.array([row[b.i] for b in scenario.bonds], dtype=np.int64)
+        j = np.array([row[b.j] for b in scenario.bonds], dtype=np.int64)
+        radius = model_spheres.radius_m
+        n = len(scenario.bonds)
+        bonds = dem.Bonds(
+            i=i, j=j,
+            youngs_modulus_Pa=np.full(n, bm.youngs_modulus_Pa),
+            poisson_ratio=np.full(n, bm.poisson_ratio),
+            radius_m=bm.radius_ratio * np.minimum(radius[i], radius[j]),
+            tensile_strength_Pa=np.full(n, bm.tensile_strength_Pa),
+            shear_strength_Pa=np.full(n, bm.shear_strength_Pa))
+    capillary = None
+    if scenario.capillary is not None:
+        c = scenario.capillary
+        capillary = dem.Capillary(volume_m3=c.volume_m3,
+                                  surface_tension_N_m=c.surface_tension_N_m,
+                                  contact_angle_rad=c.contact_angle_rad)
+    loads = tuple(dem.Load(sphere=row[ld.sphere_id], direction=ld.direction,
+                           times_s=ld.times_s, forces_N=ld.forces_N) for ld in scenario.loads)
+    return dem.Model(spheres=model_spheres, materials=materials, walls=walls, contact=contact,
+                     bonds=bonds, capillary=capillary, loads=loads,
+                     gravity_m_s2=scenario.gravity_m_s2,
+                     global_damping=dem.GlobalDamping(local=scenario.local_damping,
+                                                      viscous_1_s=0.0))

@@ -21,10 +21,11 @@ import json
 import os
 import re
 import socket
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from comparisons.files import atomic_write_json  # noqa: F401  (re-exported: the run store)
 
 RUN_FILE = "run.json"
 RUNS_DIR = "runs"
@@ -56,29 +57,6 @@ def readable(text: str, limit: int = 60) -> str:
 
 def run_dir_name(case: str, engine: str, variant: str, key: str) -> str:
     return f"{case}-{engine}-{readable(variant)}-{key[:12]}"
-
-
-def atomic_write_json(path: Path, data: Any) -> None:
-    """Write JSON to a temporary file in the same folder, fsync it, then rename it over
-    ``path``: a reader sees the old file or the new one, never a half-written one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=1, sort_keys=True, allow_nan=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    with contextlib.suppress(OSError):  # make the rename itself durable
-        dir_fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
 
 
 def read_run_file(run_dir: Path) -> dict[str, Any] | None:

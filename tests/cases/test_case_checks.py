@@ -117,8 +117,19 @@ def test_case_checks_use_the_variant_name_and_the_case_tolerances():
     assert by["rebound_ratio"].tolerance == 0.001 and by["rebound_ratio"].tolerance_kind == "rel"
 
 
-def test_out_of_validity_drop_gives_not_comparable_rows_with_the_ratio():
+def test_a_drop_without_rebound_gives_not_comparable_rows_saying_why():
     case = get_case("restitution_drop")
     p = case.resolve({"velocity_m_s": "0.001", "drop_height_m": "0", "youngs_modulus_Pa": "1e7"})
     rows = case.checks(p, {"restitution_measured": 0.4, "contact_time_s": 1.0}, "own")
-    assert all(r.verdict == "not-comparable" and "g t_c / v_impact" in r.reason for r in rows)
+    assert all(r.verdict == "not-comparable" and "stays on the wall" in r.reason for r in rows)
+
+
+def test_an_informative_reference_outside_its_tolerance_is_not_comparable_never_fail():
+    case = get_case("bonded_beam_break")
+    p = case.resolve({"n_spheres": "3"})
+    exact = case.theory(p)["tip_deflection_m"].value
+    rows = [r for r in case.checks(p, {"tip_deflection_m": exact}, "own")
+            if r.reference_kind == "theory:euler-bernoulli"]
+    (eb,) = rows
+    assert eb.rel_error > eb.tolerance  # 1 + 0.219/N² is 2.4 % off at N = 2 bonds
+    assert eb.verdict == "not-comparable" and "informative" in eb.reason

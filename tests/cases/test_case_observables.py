@@ -272,4 +272,4 @@ def test_beam_load_program_is_one_piecewise_linear_load():
     assert prog["hold_end_s"] - prog["ramp_end_s"] >= 10 * prog["period_s"] * 0.999
     assert prog["ramp_end_s"] >= 20 * prog["period_s"]
     assert scenario.spheres[0].fixed and not any(s.fixed for s in scenario.spheres[1:])
-    assert scenario.local_damping == 0.7 and scenario.n_steps <= 100_000
+    assert scenario.local_damping == 0.7 and scenario.n_steps <= 120_000

@@ -219,8 +219,11 @@ def test_explain_gives_the_time_step_story_as_strict_json():
     for case in all_cases():
         e = case.explain(case.resolve({}))
         json.dumps(e, allow_nan=False)
-        assert e["dt_s"] <= 0.5 * e["dt_crit_s"] and e["expected_status"] == "ok"
-        assert e["n_steps"] <= 100_000
+        # the default step keeps a margin to dt_crit (the settling bed's bound, far from
+        # tight, allows 0.9: Settling.default_dt)
+        fraction = 0.9 if case.name == "settling" else 0.5
+        assert e["dt_s"] <= fraction * e["dt_crit_s"] and e["expected_status"] == "ok"
+        assert e["n_steps"] <= 120_000
     impact = IMPACT.explain(IMPACT.resolve({}))
     assert impact["steps_per_time_scale"] == pytest.approx(200.0)
     tension = BEAM.explain(BEAM.resolve({"load_mode": "tension"}))

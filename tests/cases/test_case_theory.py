@@ -31,9 +31,9 @@ def test_hertz_impact_reproduces_the_chung_ooi_table(name):
     (e, nu, rho, r, geometry, v), (d_um, f_kn, t_us) = CHUNG[name]
     m = sphere_mass(r, rho)
     if geometry == "pair":
-        e_star, r_star, m_star = th.effective_modulus(e, nu, e, nu), r / 2, m / 2
+        e_star, r_star, m_star = th.contact_moduli(e, nu, e, nu)[0], r / 2, m / 2
     else:
-        e_star, r_star, m_star = th.effective_modulus(e, nu, math.inf, nu), r, m
+        e_star, r_star, m_star = th.contact_moduli(e, nu, math.inf, nu)[0], r, m
     imp = th.hertz_impact(e_star, r_star, m_star, v)
     assert imp.max_overlap_m * 1e6 == pytest.approx(d_um, rel=2e-4)
     assert imp.max_normal_force_N * 1e-3 == pytest.approx(f_kn, rel=2e-4)
@@ -103,9 +103,13 @@ def test_clamped_standard_restitution_numbers():
                                                                                  abs=5e-5)
     assert damping.expected_restitution(0.2, "standard", False) == pytest.approx(0.3249,
                                                                                  abs=5e-5)
-    refs = get_case("restitution_drop").theory({"damping_law": "standard"})
+    free = {"gravity_m_s2": "0", "drop_height_m": "0"}
+    refs = get_case("restitution_drop").theory({"damping_law": "standard", **free})
     assert refs["restitution_measured"].value == pytest.approx(0.5503, abs=5e-5)
-    assert get_case("restitution_drop").theory({})["restitution_measured"].value == 0.5
+    assert get_case("restitution_drop").theory(free)["restitution_measured"].value == 0.5
+    # the default drop has gravity: its reference includes it (g t_c / v = 1.7e-5)
+    assert get_case("restitution_drop").theory({})["restitution_measured"].value == (
+        pytest.approx(0.5, abs=2e-5))
 
 
 def test_clamp_corrected_hertz_rebounds_with_e_even_overdamped():
@@ -134,24 +138,39 @@ def test_linear_dashpot_table_and_closed_forms(e):
                                              rel=1e-9)
 
 
-def test_restitution_drop_defaults_are_inside_the_gravity_validity():
+def test_restitution_drop_defaults_feel_little_gravity():
     case = get_case("restitution_drop")
     p = case.resolve({})
     v = case.impact_speed(p)
     t_c = case.theory(p)["contact_time_s"].value
-    assert 9.81 * t_c / v < 5e-4
+    assert 9.81 * t_c / v < 5e-5
     # T3 alumina, elastic t_c = 6.105 us; e = 0.5 clamp-corrected and clamped lengthens it
-    elastic = th.hertz_impact(th.effective_modulus(3.8e11, 0.23, math.inf, 0.23), 0.0025,
+    elastic = th.hertz_impact(th.contact_moduli(3.8e11, 0.23, math.inf, 0.23)[0], 0.0025,
                               sphere_mass(0.0025, 4000), 3.9).contact_time_s
     assert elastic == pytest.approx(6.105e-6, rel=3e-4)
     assert 1.08 < t_c / elastic < 1.12
 
 
-def test_a_slow_heavy_drop_is_out_of_validity_with_the_ratio_in_the_reason():
+def test_a_slow_drop_reference_includes_gravity_and_grows_with_g_t_c_over_e_v():
+    """The drop of issue 10: e = 0.05 at 0.48 m/s, g t_c/v = 4.6e-4. Gravity slows the rebound
+    by about 0.8 g t_c / v in e (absolute), −0.73 % of e here, so the gravity-free e = 0.05
+    would fail a correct solver (measured 0.04964)."""
+    case = get_case("restitution_drop")
+    slow = {"restitution": "0.05", "drop_height_m": "0", "velocity_m_s": "0.48"}
+    ref = case.theory(slow)["restitution_measured"]
+    free = case.theory({**slow, "gravity_m_s2": "0"})["restitution_measured"]
+    assert ref.valid and free.value == 0.05
+    t_c = case.theory(slow)["contact_time_s"].value
+    shift = 9.81 * t_c / 0.48
+    assert ref.value == pytest.approx(0.04964, abs=2e-5)
+    assert (free.value - ref.value) / shift == pytest.approx(0.8, abs=0.05)
+
+
+def test_a_drop_gravity_holds_on_the_wall_is_not_comparable_and_says_why():
     refs = get_case("restitution_drop").theory({"velocity_m_s": "0.001", "drop_height_m": "0",
                                                 "youngs_modulus_Pa": "1e7"})
     for ref in refs.values():
-        assert not ref.valid and "g t_c / v_impact" in ref.reason
+        assert not ref.valid and "stays on the wall" in ref.reason
 
 
 # engines.md §3.3 / physics.md §4.1

@@ -104,14 +104,16 @@ def test_seed_changes_the_jitter_and_only_the_jitter():
     assert np.abs(a - b).max() <= 2 * 0.9 * (0.0022 - 2 * R) / 2
 
 
-def test_default_dt_is_1e_5_within_half_the_critical_step_up_to_8000_spheres():
+def test_default_dt_is_1e_5_within_the_critical_step_of_eight_contacts_per_sphere():
     overlaps = []
     for n in (1000, 8000, 64000):
         p = CASE.resolve({"n_particles": n})
         sc = CASE.build(p)
         est = timestep.critical_time_step(sc)
-        assert sc.dt_s <= 0.5 * est.dt_crit_s
-        assert sc.dt_s == 1e-5 or n > 8000
+        assert sc.max_contacts == 8 and est.detail["max_contacts"] == 8
+        assert est.detail["walls_touched"] == 3  # floor and one of each pair of side walls
+        assert sc.dt_s == pytest.approx(min(1e-5, 0.9 * est.dt_crit_s), rel=1e-15)
+        assert sc.dt_s == 1e-5 or n > 1000
         overlaps.append(sc.max_overlap_m)
     # above the largest static overlap measured at N = 1000 (8.3 um), growing with the column
     # height as (n_z)^(2/3)
@@ -241,7 +243,9 @@ def test_theory_rows_are_not_comparable_except_packing_range_and_rest():
     loose = CASE.checks({}, {**GOOD, "packing_fraction": 0.50, "kinetic_energy_ratio": 0.01},
                         "lammps")
     verdicts = {(c.observable, c.reference_kind): c.verdict for c in loose}
-    assert verdicts[("packing_fraction", "theory:random-packing")] == "fail"
+    # the random-packing range is informative: outside it is not a failure, it says so
+    loose_row = next(c for c in loose if c.reference_kind == "theory:random-packing")
+    assert loose_row.verdict == "not-comparable" and "informative" in loose_row.reason
     assert verdicts[("kinetic_energy_ratio", "theory")] == "fail"
 
 

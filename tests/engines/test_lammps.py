@@ -7,13 +7,14 @@ Regenerate the golden inputs with ``WORKBENCH_REGEN_GOLDEN=1``.
 from __future__ import annotations
 
 import math
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from golden_compare import check_golden
 
+from own_solver.materials import contact_moduli
 from workbench import damping
 from workbench.engines.lammps import LammpsEngine, lammps_moduli, load_expression, partner_material
 from workbench.errors import InputError, UnstableRun
@@ -28,10 +29,16 @@ from workbench.scenario import (
     Sphere,
     Wall,
 )
-from workbench.timestep import effective_modulus, effective_shear_modulus
+
+
+def effective_modulus(e1, nu1, e2, nu2):
+    return contact_moduli(e1, nu1, e2, nu2)[0]
+
+
+def effective_shear_modulus(e1, nu1, e2, nu2):
+    return contact_moduli(e1, nu1, e2, nu2)[1]
 
 GOLDEN = Path(__file__).parent / "golden" / "lammps"
-REGEN = os.environ.get("WORKBENCH_REGEN_GOLDEN") == "1"
 TIMINGS: dict[str, float] = {}
 
 # Glass-like sphere on a rigid wall (engines.md section 7's check): R = 4 mm, E = 70 GPa.
@@ -184,11 +191,7 @@ def golden_scenarios():
 def test_rendered_input_matches_the_golden_file(engine, name):
     bundle = engine.render(golden_scenarios()[name])
     for fname in ("in.lammps", "spheres.data"):
-        path = GOLDEN / f"{name}.{fname}"
-        if REGEN:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(bundle.files[fname])
-        assert bundle.files[fname] == path.read_text(), f"{path} differs (regenerate?)"
+        check_golden(bundle.files[fname], GOLDEN / f"{name}.{fname}")
 
 
 def test_render_is_pure_and_says_units_si(engine, tmp_path, monkeypatch):

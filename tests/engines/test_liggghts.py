@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import time
 from pathlib import Path
 
 import jinja2
 import numpy as np
 import pytest
+from golden_compare import check_golden
 
 from workbench import damping
 from workbench.engines import get_engine
@@ -44,7 +44,6 @@ from workbench.scenario import (
 )
 
 GOLDEN = Path(__file__).parent / "golden" / "liggghts"
-REGEN = os.environ.get("WORKBENCH_REGEN_GOLDEN") == "1"
 HERTZ_TC = 2.86827  # 2 (15/16)^(2/5) int_0^1 dx / sqrt(1 - x^(5/2))  (physics.md §1)
 
 E, NU, R, RHO = 7.0e10, 0.28, 0.004, 2700.0
@@ -233,12 +232,7 @@ def test_rendered_inputs_match_the_golden_files(engine, case):
     bundle = engine.render(GOLDEN_CASES[case]())
     folder = GOLDEN / case
     for name in ("in.liggghts", "spheres.data"):
-        path = folder / name
-        if REGEN:
-            folder.mkdir(parents=True, exist_ok=True)
-            path.write_text(bundle.files[name])
-        assert path.exists(), f"{path} missing: run with WORKBENCH_REGEN_GOLDEN=1"
-        assert bundle.files[name] == path.read_text(), f"{case}/{name} differs from golden"
+        check_golden(bundle.files[name], folder / name)
 
 
 def test_a_load_is_the_scenario_magnitude_at_every_time():

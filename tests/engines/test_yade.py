@@ -7,7 +7,6 @@ Regenerate the golden scripts with ``WORKBENCH_REGEN_GOLDEN=1``.
 from __future__ import annotations
 
 import math
-import os
 import threading
 import time
 from pathlib import Path
@@ -15,8 +14,10 @@ from pathlib import Path
 import jinja2
 import numpy as np
 import pytest
+from golden_compare import check_golden
 from scipy.integrate import solve_ivp
 
+from own_solver.materials import contact_moduli
 from workbench import damping
 from workbench.engines.base import InputBundle
 from workbench.engines.yade import RIGID_WALL_FACTOR, YadeEngine, _environment
@@ -32,10 +33,16 @@ from workbench.scenario import (
     Sphere,
     Wall,
 )
-from workbench.timestep import effective_modulus, effective_shear_modulus
+
+
+def effective_modulus(e1, nu1, e2, nu2):
+    return contact_moduli(e1, nu1, e2, nu2)[0]
+
+
+def effective_shear_modulus(e1, nu1, e2, nu2):
+    return contact_moduli(e1, nu1, e2, nu2)[1]
 
 GOLDEN = Path(__file__).parent / "golden" / "yade"
-REGEN = os.environ.get("WORKBENCH_REGEN_GOLDEN") == "1"
 TIMINGS: dict[str, float] = {}
 RESULTS: list[tuple[str, float, float]] = []
 
@@ -185,13 +192,7 @@ def _golden_cases():
                                   "hooke_pair.py"])
 def test_rendered_script_matches_golden(engine, name):
     text = engine.render(_golden_cases()[name]).files["run.py"]
-    path = GOLDEN / name
-    if REGEN:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
-    assert path.exists(), f"{path} missing; WORKBENCH_REGEN_GOLDEN=1 writes it"
-    assert text == path.read_text(), f"rendered script differs from {path}; " \
-        "WORKBENCH_REGEN_GOLDEN=1 regenerates it"
+    check_golden(text, GOLDEN / name)
 
 
 def test_rendered_script_is_valid_python(engine):

@@ -50,7 +50,8 @@ def suite(tmp_path_factory, fake):
 
     tmp = tmp_path_factory.mktemp("faults")
     cfg = fake.write_fake_config(tmp / "fake.toml",
-                                 plan={speed: mode for speed, (mode, _, _) in FAULTS.items()})
+                                 plan={speed: mode for speed, (mode, _, _) in FAULTS.items()},
+                                 plan_file=tmp / "plan.json")
     out = tmp / "out"
     env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_CONFIG"}
     started = time.time()
@@ -59,8 +60,8 @@ def suite(tmp_path_factory, fake):
          "--sweep", f"velocity_m_s={SPEEDS}", "--engine", "lammps", "--engine", "liggghts",
          "--jobs", "2", "--timeout", "6", "--out", str(out)],
         capture_output=True, text=True, timeout=300, env=env, stdin=subprocess.DEVNULL)
-    return {"proc": proc, "out": out, "runs": fake.summary_runs(out),
-            "wall_s": time.time() - started}
+    return {"proc": proc, "out": out, "runs": fake.summary_runs(out), "config": cfg,
+            "plan": tmp / "plan.json", "wall_s": time.time() - started}
 
 
 def _lammps_run(suite, speed: str) -> dict:
@@ -124,7 +125,8 @@ def test_a_rerun_redoes_only_the_failed_runs(suite, fake, tmp_path):
 
     out = suite["out"]
     before = {p.parent.name: json.loads(p.read_text())["written"] for p in fake.run_files(out)}
-    cfg = fake.write_fake_config(tmp_path / "ok.toml", mode="ok")  # the engine "got fixed"
+    suite["plan"].write_text("{}")  # the engine "got fixed"; its configuration is the same
+    cfg = suite["config"]
     env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_CONFIG"}
     proc = subprocess.run(
         [sys.executable, "-m", "workbench", "--config", str(cfg), "run", "elastic_impact",

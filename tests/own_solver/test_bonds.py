@@ -67,15 +67,15 @@ def first_mode_period(n_bonds, scaling=1.0):
 
 
 def static_tip_deflection(n_bonds, load, scaling=1.0):
-    """Ramp the tip load over 2 first-mode periods, hold 8 more, return (deflection, dt_crit)."""
+    """Ramp the tip load over 2 first-mode periods, hold 12 more, return (deflection, dt_crit)."""
     period = first_mode_period(n_bonds, scaling)
-    model = chain(n_bonds, (0.0, 2 * period, 10 * period), (0.0, load, load), scaling=scaling)
+    model = chain(n_bonds, (0.0, 2 * period, 14 * period), (0.0, load, load), scaling=scaling)
     dt_crit = dem.critical_time_step(model).dt_crit_s
-    result = dem.run(model, 0.8 * dt_crit, 10 * period, output_every=50)
+    result = dem.run(model, 0.8 * dt_crit, 14 * period, output_every=50)
     tip = result.particles[result.particles.id == n_bonds + 1]
-    assert (
-        result.energy.kinetic_J.iloc[-1] < 1e-12 * result.energy.external_work_J.iloc[-1]
-    )  # settled
+    # settled: a residual kinetic energy ε of the work done leaves a deflection error of
+    # order √ε, here ≤ 1e-5, far below the 1e-3 the deflection is checked to
+    assert result.energy.kinetic_J.iloc[-1] < 1e-10 * result.energy.external_work_J.iloc[-1]
     # the fixed root never moves, and its reported force is the reaction: the tip load
     root = result.particles[result.particles.id == 1]
     assert (root.z_m == 0).all() and (root.wy_rad_s == 0).all()

@@ -98,9 +98,9 @@ def test_numba_and_numpy_give_the_same_forces_and_torques_for_the_same_state(law
             neighbours = build_neighbour_list(
                 position, system.radius, system.wall_point, system.wall_normal, 0.0, 0.3 * RADIUS
             )
-        v_pred = velocity + rng.normal(0.0, 0.01, velocity.shape) * ~s.fixed[:, None]
-        w_pred = spin + rng.normal(0.0, 5.0, spin.shape) * ~s.fixed[:, None]
-        args = (system, position, velocity, spin, v_pred, w_pred, neighbours)
+        v_half = velocity + rng.normal(0.0, 0.01, velocity.shape) * ~s.fixed[:, None]
+        w_half = spin + rng.normal(0.0, 5.0, spin.shape) * ~s.fixed[:, None]
+        args = (system, position, v_half, w_half, neighbours)
         ref = evaluate_reference(*args, history["numpy"], None, dt)
         got = fast.evaluate(*args, history["numba"], None, dt)
         history = {"numpy": ref.history, "numba": got.history}
@@ -113,18 +113,29 @@ def test_numba_and_numpy_give_the_same_forces_and_torques_for_the_same_state(law
         assert np.array_equal(got.contact_partner, ref.contact_partner)
         for name in ("overlap", "normal_force", "tangential_force"):
             assert relative_difference(getattr(got, name), getattr(ref, name)) <= 1e-12, name
-        for group in ("elastic", "power", "loss"):
+        for group in ("elastic", "loss"):
             for key, value in getattr(ref, group).items():
                 assert getattr(got, group)[key] == pytest.approx(value, rel=1e-11, abs=1e-300), (
                     group,
                     key,
                 )
+        for key, parts in ref.dashpots.items():  # the dashpots' share of force and torque
+            for got_part, ref_part in zip(got.dashpots[key], parts, strict=True):
+                if np.any(ref_part):
+                    assert relative_difference(got_part, ref_part) <= 1e-12, key
+                else:  # no such dashpot in this law (no tangential damping, nothing sliding)
+                    assert not np.any(got_part), key
         touching_steps += ref.contact_i.size > 0
         position = position + dt * velocity * ~s.fixed[:, None] * 50  # contacts change
     assert touching_steps == 12
     assert ref.elastic["tangential"] > 0 and ref.elastic["rolling"] > 0  # springs loaded
     assert ref.loss["friction"] > 0  # some slide
     measured(f"max relative difference numba vs numpy ({law})", worst, 0.0)
+
+
+#: What the workbench's settling case tells dt_crit about such a bed: at most 8 contacts per
+#: sphere, at most 8.6 µm overlap (workbench/cases/settling.py).
+BED = {"max_contacts": 8, "max_overlap_m": 8.6e-6}
 
 
 def settling_model(count=343, seed=2):
@@ -158,7 +169,7 @@ def settling_model(count=343, seed=2):
 def test_a_settling_bed_comes_out_the_same_with_both_kernels(measured):
     model = settling_model()
     runs = {
-        kernel: dem.run(model, 1e-5, 0.06, output_every=1000, skin_m=5e-4, kernel=kernel)
+        kernel: dem.run(model, 1e-5, 0.06, output_every=1000, skin_m=5e-4, kernel=kernel, **BED)
         for kernel in ("numpy", "numba")
     }
     assert runs["numba"].kernel == "numba" and runs["numpy"].kernel == "numpy"
@@ -180,7 +191,7 @@ def test_a_settling_bed_comes_out_the_same_with_both_kernels(measured):
 
 def test_fast_kernel_reruns_are_bit_identical():
     model = settling_model(count=216)
-    a, b = (dem.run(model, 1e-5, 0.01, output_every=250, kernel="numba") for _ in range(2))
+    a, b = (dem.run(model, 1e-5, 0.01, output_every=250, kernel="numba", **BED) for _ in range(2))
     assert a.particles.equals(b.particles) and a.contacts.equals(b.contacts)
     assert a.energy.equals(b.energy)
 
@@ -192,7 +203,7 @@ def test_kernel_choice_is_explicit():
     assert dem.solver.choose_kernel("numpy", system, 10_000) == "numpy"
     with pytest.raises(dem.ModelError, match="kernel"):
         dem.solver.choose_kernel("fortran", system, 10_000)
-    # a short run is not worth loading numba: below AUTO_NUMBA_MIN_PARTICLE_STEPS
+    # a short run is not worth loading numba: below AUTO_NUMBA_MIN_PARTICLE_STEPS and _STEPS
     assert dem.solver.choose_kernel("auto", system, 100) == "numpy"
     bonded = dem.Model(
         spheres=dem.Spheres(
@@ -332,7 +343,9 @@ def test_the_compiled_loop_follows_the_reference_loop(extras, measured):
 
 def test_the_compiled_loop_stops_a_blow_up_like_the_reference():
     model = busy_model(count=60)
-    dt = 2 * dem.critical_time_step(model).dt_crit_s
+    # dt_crit bounds every sphere with twelve damped contacts at once at the largest overlap;
+    # this scene's spheres have a few shallow ones and only blow up beyond 12 dt_crit
+    dt = 20 * dem.critical_time_step(model).dt_crit_s
     errors = {}
     for kernel in ("numpy", "numba"):
         with pytest.raises(dem.InstabilityError) as caught:
@@ -346,13 +359,13 @@ def test_the_compiled_loop_stops_a_blow_up_like_the_reference():
 def test_the_compiled_loop_reports_progress_and_stops_where_asked():
     model = settling_model(count=64)
     calls = []
-    result = dem.run(model, 1e-5, 0.00333, output_every=7, kernel="numba",
+    result = dem.run(model, 1e-5, 0.00333, output_every=7, kernel="numba", **BED,
                      progress=lambda *a: calls.append(a))  # fmt: skip
     assert result.n_steps == 333
     steps = sorted(set(result.particles.t_s.round(12)))
     assert len(steps) == 1 + 333 // 7 + 1  # t = 0, every 7 steps, the last step
     reference_calls = []
-    reference = dem.run(model, 1e-5, 0.00333, output_every=7, kernel="numpy",
+    reference = dem.run(model, 1e-5, 0.00333, output_every=7, kernel="numpy", **BED,
                         progress=lambda *a: reference_calls.append(a))  # fmt: skip
     assert calls == reference_calls and calls[-1][0] == 333
     np.testing.assert_allclose(result.energy.to_numpy(), reference.energy.to_numpy(),

@@ -42,14 +42,11 @@ def test_reported_normal_force_is_k_delta_plus_c_delta_dot_at_every_row_includin
     e = 0.5
     model, dt, result = clamped_hooke_drop(e, gap_steps)
     p, c = result.particles, result.contacts
-    z, vz = p.z_m.to_numpy(), p.vz_m_s.to_numpy()
-    # the solver's damping velocity (integrator.predicted_velocity) from the table:
-    # v_pred(t_k) = v_half(t_k) + a(t_{k-1}) dt/2, with v_half(t_k) = (z_k − z_{k-1})/dt and
-    # a(t_{k-1}) dt/2 = v(t_{k-1}) − v_half(t_{k-1})
+    z = p.z_m.to_numpy()
+    # the solver's damping velocity (integrator.py) from the table: the half-step velocity
+    # that moved the positions into the row, v_half(t_k) = (z_k − z_{k-1})/dt
     v_half = np.full_like(z, np.nan)
     v_half[1:] = np.diff(z) / dt
-    v_pred = np.full_like(z, np.nan)
-    v_pred[2:] = v_half[2:] + vz[1:-1] - v_half[1:-1]
     c_n = float(
         damping.hooke_damping_coefficient(
             damping.damping_ratio(e, "clamp_corrected"), STIFFNESS, sphere_mass(RADIUS, DENSITY)
@@ -58,7 +55,7 @@ def test_reported_normal_force_is_k_delta_plus_c_delta_dot_at_every_row_includin
     row = np.searchsorted(p.t_s.to_numpy(), c.t_s.to_numpy())
     assert c.size and np.all(row >= 2)
     overlap = c.overlap_m.to_numpy()
-    expected = np.maximum(STIFFNESS * overlap + c_n * (-v_pred[row]), 0.0)
+    expected = np.maximum(STIFFNESS * overlap + c_n * (-v_half[row]), 0.0)
     force_max = expected.max()
     error = np.abs(c.fn_N.to_numpy() - expected)
     measured("max |fn − (kδ + cδ̇)| / F_max", error.max() / force_max, 0.0)

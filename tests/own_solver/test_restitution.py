@@ -42,6 +42,24 @@ def contact_time(normal_model, e, speed):
     return hertz_impact(modulus, RADIUS, mass, speed)[2] * (1.3 if e < 1 else 1.0)
 
 
+#: The half-step dashpot's first-order error in e is kept below this (the workbench's rule,
+#: Case.default_dt), a fifth of the 5e-3 the tests ask for.
+RESOLUTION = 1e-3
+
+
+def resolved_dt(dt, normal_model, e, law, tension, mass, speed, modulus, radius):
+    """``dt``, or the finer step that keeps the half-step dashpot's error in e below
+    RESOLUTION: ζ² (ω dt)/2 |d ln e/dζ| (damping.half_step_restitution_error), with
+    ω = √(S_n(δ_max)/m*) (Hertz) or √(k/m*) (Hooke)."""
+    if normal_model == "hooke":
+        omega = math.sqrt(HOOKE_STIFFNESS / mass)
+    else:
+        overlap = hertz_impact(modulus, radius, mass, speed)[0]
+        omega = math.sqrt(2 * modulus * math.sqrt(radius * overlap) / mass)
+    per = damping.half_step_restitution_error(damping.damping_ratio(e, law), 1.0, not tension)
+    return min(dt, RESOLUTION / (per * omega)) if per > 0 else dt
+
+
 def drop(normal_model, e, regime, steps_per_contact=100):
     law, tension = REGIMES[regime]
     contact = dem.ContactLaw(
@@ -53,7 +71,9 @@ def drop(normal_model, e, regime, steps_per_contact=100):
         tension_at_separation=tension,
     )
     durations = [contact_time(normal_model, e, v) for v in SPEEDS]
-    dt = min(durations) / steps_per_contact
+    modulus = MATERIAL.youngs_modulus_Pa / (1 - MATERIAL.poisson_ratio**2)
+    dt = resolved_dt(min(durations) / steps_per_contact, normal_model, e, law, tension,
+                     sphere_mass(RADIUS, DENSITY), max(SPEEDS), modulus, RADIUS)
     position = np.zeros((len(SPEEDS), 3))
     position[:, 0] = 4 * RADIUS * np.arange(len(SPEEDS))
     position[:, 2] = RADIUS + GAP_STEPS * np.array(SPEEDS) * dt
@@ -116,7 +136,9 @@ def test_sphere_sphere_restitution_uses_the_effective_mass(normal_model, e, meas
         duration = (
             1.3 * hertz_impact(modulus, RADIUS * 1.5 * RADIUS / (2.5 * RADIUS), mass, speed)[2]
         )
-    dt = duration / 100
+    modulus = MATERIAL.youngs_modulus_Pa / (2 * (1 - MATERIAL.poisson_ratio**2))
+    dt = resolved_dt(duration / 100, normal_model, e, "clamp_corrected", False, mass, speed,
+                     modulus, RADIUS * 1.5 * RADIUS / (2.5 * RADIUS))
     gap = 2.45 * speed * dt
     model = dem.Model(
         spheres=dem.Spheres(

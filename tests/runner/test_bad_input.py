@@ -115,7 +115,7 @@ def _config(tmp_path, text):
     ('[engines.lamps]\nexecutable = "/usr/bin/true"\n',
      ["[engines.lamps]", "own, liggghts, yade, lammps"]),
     ('[engines.lammps]\nexecutabel = "/usr/bin/lmp"\n', ["key", "executabel", "executable"]),
-    ('[engines.lammps]\nthreads = 0\n', ["threads", "0", ">= 1"]),
+    ('[engines.lammps]\nthreads = 0\n', ["threads", "0", "integer in [1, 4096]"]),
     ('[engines.lammps\n', ["valid TOML"]),
 ], ids=["missing-path", "not-executable", "unknown-engine", "unknown-key", "threads", "toml"])
 def test_a_bad_configuration_file_is_refused_like_bad_input(text, words, tmp_path, capsys,

@@ -104,3 +104,97 @@ def test_any_typed_case_parameters_give_input_error_or_a_valid_renderable_scenar
             for value in overrides.values():
                 if isinstance(value, str) and value not in WORDS and len(value) > 3:
                     assert value not in text
+
+
+# --- paths, configuration values and sweeps (issue 10): never a traceback ---------------------
+def _stub_run(monkeypatch):
+    """run_all returns at once (nothing is simulated): what is fuzzed is everything before."""
+    from workbench.runner import Runner
+
+    monkeypatch.setattr(Runner, "run_all", lambda self, specs: {"schema_version": 1,
+                                                                "runs": [], "checks": []})
+
+
+def _no_traceback(rc, err):
+    assert rc in (0, 2, 3), (rc, err)
+    assert "Traceback" not in err
+    if rc:
+        lines = [line for line in err.splitlines() if line.startswith("workbench:")]
+        assert len(lines) == 1, err
+
+
+component = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=12)
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[
+    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(parts=st.lists(component, min_size=1, max_size=3),
+       prefix=st.sampled_from(["tmp", "file", "proc", "devnull", "runs-file"]))
+def test_any_out_path_is_refused_with_one_line_or_used(parts, prefix, tmp_path_factory,
+                                                      monkeypatch):
+    base = tmp_path_factory.mktemp("out")
+    (base / "file").write_text("x")
+    (base / "runs-file").mkdir(exist_ok=True)
+    (base / "runs-file" / "runs").write_text("x")
+    root = {"tmp": str(base), "file": str(base / "file"), "proc": "/proc/self",
+            "devnull": "/dev/null", "runs-file": str(base / "runs-file")}[prefix]
+    path = "/".join([root, *parts])
+    _stub_run(monkeypatch)
+    monkeypatch.chdir(base)
+    rc, _, err = _main(["run", "elastic_impact", "--engine", "own", "--out", path])
+    _no_traceback(rc, err)
+
+
+toml_value = st.one_of(
+    st.text(max_size=12).map(lambda s: '"' + s.replace("\\", "\\\\").replace('"', '\\"')
+                             .replace("\n", "\\n").replace("\x00", "\\u0000")
+                             .replace("\r", "\\r").replace("\t", "\\t") + '"'),
+    st.integers(-10**6, 10**6).map(str),
+    st.floats(allow_nan=True, allow_infinity=True).map(
+        lambda x: "nan" if x != x else ("inf" if x == float("inf") else
+                                        ("-inf" if x == -float("inf") else repr(x)))),
+    st.booleans().map(lambda b: "true" if b else "false"),
+    st.lists(st.text(max_size=5).map(lambda s: '"' + s.encode("unicode_escape").decode()
+                                     .replace('"', '\\"') + '"'), max_size=3)
+    .map(lambda xs: "[" + ", ".join(xs) + "]"),
+    st.just('{ A = "1" }'),
+)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[
+    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(table=st.sampled_from(["engines.own", "engines.lammps", "engines.liggghts", "engine.yade",
+                              "engines.lamps", "other"]),
+       key=st.sampled_from(["executable", "launcher", "env", "threads", "timeout_s", "exe"]),
+       value=toml_value)
+def test_any_configuration_value_is_refused_with_one_line_or_used(table, key, value,
+                                                                 tmp_path_factory, monkeypatch):
+    base = tmp_path_factory.mktemp("cfg")
+    cfg = base / "workbench.toml"
+    cfg.write_text(f"[{table}]\n{key} = {value}\n")
+    _stub_run(monkeypatch)
+    monkeypatch.delenv("WORKBENCH_CONFIG", raising=False)
+    rc, _, err = _main(["--config", str(cfg), "run", "elastic_impact", "--engine", "own",
+                        "--out", str(base / "out")])
+    _no_traceback(rc, err)
+
+
+number = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                   st.integers(-10**9, 10**12).map(str), st.text(max_size=6))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[
+    HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(name=st.sampled_from(["restitution", "velocity_m_s", "geometry", "friction", "nope",
+                             "dt_fraction"]),
+       spec=st.one_of(
+           st.tuples(number, number, number).map(lambda t: ":".join(t)),
+           st.lists(number, min_size=1, max_size=5).map(",".join),
+           st.text(max_size=20)))
+def test_any_sweep_is_refused_with_one_line_or_planned(name, spec, tmp_path_factory,
+                                                       monkeypatch):
+    base = tmp_path_factory.mktemp("sweep")
+    _stub_run(monkeypatch)
+    rc, _, err = _main(["run", "elastic_impact", "--engine", "own", "--sweep", f"{name}={spec}",
+                        "--out", str(base / "out")])
+    _no_traceback(rc, err)

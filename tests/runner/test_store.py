@@ -66,16 +66,15 @@ def test_an_atomic_write_that_crashes_leaves_the_old_file_and_no_debris(tmp_path
     path = tmp_path / "run.json"
     store.atomic_write_json(path, {"done": False, "status": "running"})
 
-    real_dump = json.dump
+    real_fsync = os.fsync
 
-    def crash(data, fh, **kw):  # write half, then die
-        fh.write('{"done": true, "sta')
+    def crash(fd):  # the new content is half on disk when the disk fills up
         raise OSError("disk full")
 
-    monkeypatch.setattr(json, "dump", crash)
+    monkeypatch.setattr(os, "fsync", crash)
     with pytest.raises(OSError):
         store.atomic_write_json(path, {"done": True, "status": "ok"})
-    monkeypatch.setattr(json, "dump", real_dump)
+    monkeypatch.setattr(os, "fsync", real_fsync)
     assert json.loads(path.read_text()) == {"done": False, "status": "running"}
     assert store.read_run(tmp_path) is None, "a run that never finished writing is not done"
     assert [p.name for p in tmp_path.iterdir()] == ["run.json"]
@@ -134,11 +133,13 @@ def test_the_lock_is_exclusive_between_processes(tmp_path):
 
     run_dir = tmp_path / "runs" / "r"
     with store.claim(run_dir):
-        code = ("import sys,time; from workbench import store; t=time.time();\n"
+        code = ("import sys,time; from workbench import store; print('ready', flush=True);\n"
+                "t=time.time()\n"
                 "with store.claim(__import__('pathlib').Path(sys.argv[1])): pass\n"
                 "print(time.time()-t)")
         child = subprocess.Popen([sys.executable, "-c", code, str(run_dir)],
                                  stdout=subprocess.PIPE, text=True)
+        assert child.stdout.readline().strip() == "ready"  # it is about to claim
         time.sleep(1.0)
         assert child.poll() is None, "the child must wait for the lock"
     waited = float(child.communicate(timeout=30)[0])

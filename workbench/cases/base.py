@@ -20,6 +20,8 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from comparisons.checks import Check, Reference, Tolerance, error_check, make_check
+from own_solver.damping import half_step_restitution_error
+from own_solver.normal import hertz_tangent_stiffness
 
 from .. import damping, timestep
 from ..errors import InputError
@@ -221,6 +223,8 @@ COMMON_PARAMETER_NAMES = tuple(p.name for p in common_parameters())
 
 #: The default time step never exceeds this fraction of dt_crit.
 MAX_DEFAULT_DT_FRACTION = 0.5
+#: The default time step keeps the half-step dashpot's error in e below this (``default_dt``).
+RESTITUTION_RESOLUTION = 1e-3
 
 
 class Case:
@@ -241,8 +245,6 @@ class Case:
     teaching_variants: tuple[Mapping[str, str], ...] = ()
     #: The default time step resolves ``time_scale(params)`` with this many steps.
     steps_per_contact: int = 200
-    #: The observables are read from a damped impact (see ``default_dt``).
-    damped_impact: bool = True
 
     def __init__(self) -> None:
         self.parameters: tuple[Parameter, ...] = (common_parameters(**self.common_defaults)
@@ -318,20 +320,35 @@ class Case:
         """The contact time the default time step resolves with ``steps_per_contact`` steps."""
         raise NotImplementedError
 
-    def default_dt(self, params: dict[str, Any], estimate: timestep.TimeStepEstimate) -> float:
-        """``time_scale / (steps_per_contact (1 + 10 zeta^2))``, at most a fraction of dt_crit.
+    def impact_omega(self, params: dict[str, Any]) -> float | None:
+        """The angular frequency of the damped impact the observables come from (Hertz: the
+        tangent stiffness at the elastic δ_max, √(S_n/m*); Hooke: √(k_n/m*)), or None when the
+        case measures no impact."""
+        return None
 
-        Velocity Verlet evaluates the dashpot with a velocity half a step old, a first-order
-        error that grows with the damping ratio: measured on a clamped Hertz drop, e = 0.2
-        (zeta* = 0.73) is 0.7 % low at t_c/200 and 0.1 % at t_c/1600, while e = 0.5
-        (zeta* = 0.26) is 0.04 % low at t_c/200. The factor keeps heavily damped contacts
-        resolved as well as lightly damped ones.
+    def default_dt(self, params: dict[str, Any], estimate: timestep.TimeStepEstimate) -> float:
+        """``time_scale / steps_per_contact``, finer where the dashpot needs it, at most
+        ``MAX_DEFAULT_DT_FRACTION`` of dt_crit.
+
+        Every engine here evaluates the dashpot with the half-step velocity, which is first
+        order in dt: e is off by about ζ² (ω dt)/2 |d ln e/dζ|
+        (:func:`own_solver.damping.half_step_restitution_error`). For a measured impact the step
+        keeps that estimate below ``RESTITUTION_RESOLUTION`` (a fifth of the restitution
+        tolerance). Steps per contact that gives on a Hertz drop: 200 at e = 0.9, about 340
+        at e = 0.5, 1 200 at e = 0.3, 6 400 at e = 0.1 and 14 000–16 000 at e = 0.05
+        (clamp_corrected, or standard with tension). Measured on own_solver over those 15
+        variants (three damping arms, e = 0.05…0.9): every error in e below 6.7e-4, 0.05–0.85
+        of the estimate; with the former 200 (1 + 10 ζ²) steps e = 0.05 with tension was
+        −0.65 % off, beyond the tolerance.
         """
-        steps = self.steps_per_contact
-        if self.damped_impact:
-            steps *= 1.0 + 10.0 * damping_ratio(params) ** 2
-        return min(self.time_scale(params) / steps,
-                   MAX_DEFAULT_DT_FRACTION * estimate.dt_crit_s)
+        dt = self.time_scale(params) / self.steps_per_contact
+        omega = self.impact_omega(params)
+        if omega:
+            per_omega_dt = half_step_restitution_error(
+                damping_ratio(params), 1.0, clamped=not params["tension_at_separation"])
+            if per_omega_dt > 0.0:
+                dt = min(dt, RESTITUTION_RESOLUTION / (per_omega_dt * omega))
+        return min(dt, MAX_DEFAULT_DT_FRACTION * estimate.dt_crit_s)
 
     def default_duration(self, params: dict[str, Any], dt_s: float) -> float:
         raise NotImplementedError
@@ -354,29 +371,52 @@ class Case:
     def build(self, params: Mapping[str, Any]) -> Scenario:
         """The Scenario of these parameters; a time step above dt_crit is refused (naming the
         parameter that set it) unless ``force_dt=true``."""
+        return self.plan(params)[0]
+
+    def plan(self, params: Mapping[str, Any]) -> tuple[Scenario, timestep.TimeStepEstimate]:
+        """:meth:`build` and the critical-step estimate it checked against (computed once)."""
         params = self.resolve(params)
+        source = None
         try:
-            dt, _, source = self.time_step(params)
+            dt, est, source = self.time_step(params)
             duration = params["duration_s"] or self.default_duration(params, dt)
             scenario = self._scenario(params, dt, duration, self.output_every(params, dt))
         except InputError as exc:
-            if exc.field == "dt_s" and source not in (None, "dt_s"):
-                raise InputError(source, params[source], exc.allowed, exc.hint) from exc
-            raise
-        except (ArithmeticError, ValueError) as exc:
+            raise self._blame(exc, params, source) from exc
+        except (ArithmeticError, ValueError, RuntimeError) as exc:
             # Values inside each parameter's range whose combination the case cannot compute
             # with (e.g. a 1e-310 Young's modulus: a contact time of zero): bad input naming
             # what was set, never a traceback. Every command builds through here.
-            raise InputError("parameters", self.variant(params),
+            raise InputError(self._set_names(params), self.variant(params),
                              f"values case {self.name} can compute a scenario from",
                              f"{type(exc).__name__}: {exc}") from exc
-        try:
-            timestep.check_time_step(scenario)
-        except InputError as exc:
-            if source is None:
-                raise
-            raise InputError(source, params[source], exc.allowed, exc.hint) from exc
-        return scenario
+        if dt > est.dt_crit_s and not params["force_dt"]:
+            raise InputError(source or "dt_s", params[source] if source else dt,
+                             f"at most the critical time step dt_crit = {est.dt_crit_s:.6g} s "
+                             f"(limited by the {est.limited_by})",
+                             "set force_dt=true to run above it anyway")
+        return scenario, est
+
+    def _set_names(self, params: Mapping[str, Any]) -> str:
+        """The parameters set away from their defaults, comma-joined (for error messages)."""
+        names = [p.name for p in self.parameters if params[p.name] != p.default]
+        return ", ".join(names) or "(the defaults)"
+
+    def _blame(self, exc: InputError, params: Mapping[str, Any], source: str | None
+               ) -> InputError:
+        """The error named after what the user set: a run with too many steps is the fault of
+        ``duration_s`` when it was given, else of the time step's parameter, else of the
+        parameters that set the time scale."""
+        if exc.field == "n_steps":
+            if params["duration_s"] is not None:
+                return InputError("duration_s", params["duration_s"], exc.allowed, exc.hint)
+            if source is not None:
+                return InputError(source, params[source], exc.allowed, exc.hint)
+            return InputError(self._set_names(params), self.variant(params), exc.allowed,
+                              exc.hint or "the case's time step and duration follow from them")
+        if exc.field == "dt_s" and source not in (None, "dt_s"):
+            return InputError(source, params[source], exc.allowed, exc.hint)
+        return exc
 
     def expected_status(self, params: Mapping[str, Any]) -> str:
         """``unstable`` for a teaching variant run above dt_crit with force_dt, else ``ok``."""
@@ -504,10 +544,8 @@ def contact_constants(p: Mapping[str, Any], geometry: str) -> ContactConstants:
     e, nu, r, m = p["youngs_modulus_Pa"], p["poisson_ratio"], p["radius_m"], sphere_mass(p)
     if geometry == "sphere_wall":
         ew, nuw = p["wall_youngs_modulus_Pa"], p["wall_poisson_ratio"]
-        return ContactConstants(th.effective_modulus(e, nu, ew, nuw),
-                                th.effective_shear_modulus(e, nu, ew, nuw), r, m)
-    return ContactConstants(th.effective_modulus(e, nu, e, nu),
-                            th.effective_shear_modulus(e, nu, e, nu), r / 2.0, m / 2.0)
+        return ContactConstants(*th.contact_moduli(e, nu, ew, nuw), r, m)
+    return ContactConstants(*th.contact_moduli(e, nu, e, nu), r / 2.0, m / 2.0)
 
 
 def damping_ratio(p: Mapping[str, Any]) -> float:
@@ -515,27 +553,43 @@ def damping_ratio(p: Mapping[str, Any]) -> float:
     return damping.damping_ratio(p["restitution"], p["damping_law"])
 
 
-def impact_numbers(p: Mapping[str, Any], geometry: str, speed_m_s: float) -> th.ImpactNumbers:
-    """The exact (damped) impact at relative normal speed ``speed_m_s``."""
+def impact_numbers(p: Mapping[str, Any], geometry: str, speed_m_s: float,
+                   gravity_m_s2: float = 0.0) -> th.ImpactNumbers:
+    """The exact (damped) impact at relative normal speed ``speed_m_s``, with gravity
+    ``gravity_m_s2`` pressing a sphere onto the wall (raises theory.NoRebound if it holds it)."""
     c = contact_constants(p, geometry)
     return th.damped_impact(p["normal_model"], damping_ratio(p),
                             not p["tension_at_separation"], m_star=c.m_star, v=speed_m_s,
-                            e_star=c.e_star, r_star=c.r_star, k=p["normal_stiffness_N_m"])
+                            e_star=c.e_star, r_star=c.r_star, k=p["normal_stiffness_N_m"],
+                            gravity_m_s2=gravity_m_s2)
+
+
+def impact_references(p: Mapping[str, Any], geometry: str, speed_m_s: float
+                      ) -> dict[str, Reference]:
+    """contact_time_s, max_overlap_m, max_normal_force_N and rebound_ratio of the impact, as
+    measured at the overlap's zero crossings: the damped impact with the gravity of a
+    ``sphere_wall`` drop included (two spheres' relative motion feels none); the rebound ratio
+    in closed form without gravity. Not comparable when gravity holds the sphere on the wall."""
+    g = p["gravity_m_s2"] if geometry == "sphere_wall" else 0.0
+    names = ("contact_time_s", "max_overlap_m", "max_normal_force_N", "rebound_ratio")
+    try:
+        imp = impact_numbers(p, geometry, speed_m_s, g)
+    except th.NoRebound as exc:
+        return {k: Reference(math.nan, valid=False, reason=str(exc)) for k in names}
+    rebound = expected_restitution(p) if g == 0.0 else imp.rebound_ratio
+    return dict(zip(names, (Reference(imp.contact_time_s), Reference(imp.max_overlap_m),
+                            Reference(imp.max_normal_force_N), Reference(rebound)), strict=True))
+
+
+def impact_omega(p: Mapping[str, Any], geometry: str, speed_m_s: float) -> float:
+    """√(S_n(δ_max)/m*) of an elastic Hertz impact at ``speed_m_s`` (√(k_n/m*) for Hooke)."""
+    c = contact_constants(p, geometry)
+    if p["normal_model"] == "hooke":
+        return math.sqrt(p["normal_stiffness_N_m"] / c.m_star)
+    d_max = th.hertz_impact(c.e_star, c.r_star, c.m_star, speed_m_s).max_overlap_m
+    return math.sqrt(float(hertz_tangent_stiffness(c.e_star, c.r_star, d_max)) / c.m_star)
 
 
 def expected_restitution(p: Mapping[str, Any]) -> float:
     return damping.expected_restitution(p["restitution"], p["damping_law"],
                                         p["tension_at_separation"])
-
-
-#: Gravity may act during a measured impact while g t_c / v_impact stays below this.
-GRAVITY_VALIDITY = 5e-4
-
-
-def gravity_reason(g: float, t_c: float, v: float) -> str:
-    """Empty when g t_c / v ≤ 5e-4, else why an impact reference is not comparable."""
-    ratio = g * t_c / v
-    if ratio <= GRAVITY_VALIDITY:
-        return ""
-    return (f"gravity acts during the contact: g t_c / v_impact = {ratio:.3g} > "
-            f"{GRAVITY_VALIDITY:g}, so the gravity-free reference does not apply")

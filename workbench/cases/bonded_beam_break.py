@@ -13,7 +13,7 @@ Automatic defaults (``auto``): ``tip_load_N`` = half the predicted first-break l
 ``load_rate_N_s`` = that load over RAMP_PERIODS first-mode periods (a quasi-static ramp: the
 lag of a damped oscillator behind a ramp is 2ζ/(ω T_ramp) ≈ 0.1 %). The time step is half the
 critical step (bond stiffness, Gershgorin); with the defaults (10 glass-sized spheres, E_b = 1 GPa,
-σ_c = τ_c = 1 MPa) the cantilever takes about 90 000 steps, the tension run far fewer. The
+σ_c = τ_c = 1 MPa) the cantilever takes about 110 000 steps, the tension run far fewer. The
 number of steps grows as n_spheres² in bending.
 
 References: the exact discrete chain formula (and, informative, Euler–Bernoulli) for the tip
@@ -240,10 +240,16 @@ class BondedBeamBreak(Case):
         if p["load_mode"] != "cantilever":
             return []
         c = self.chain(p)
-        eb = th.euler_bernoulli_tip_deflection(self.load_program(p)["hold_N"],
-                                               c["n_bonds"] * c["bond_length_m"], c["E"],
+        hold = self.load_program(p)["hold_N"]
+        eb = th.euler_bernoulli_tip_deflection(hold, c["n_bonds"] * c["bond_length_m"], c["E"],
                                                c["bond_radius_m"])
-        return [("tip_deflection_m", Reference(eb, kind="theory:euler-bernoulli"))]
+        exact = th.chain_tip_deflection(hold, c["n_bonds"], c["bond_length_m"], c["E"], c["nu"],
+                                        c["bond_radius_m"])
+        why = (f"the continuum beam is only the limit of the {c['n_bonds']}-bond chain, whose "
+               f"exact deflection (discreteness and shear included) is {exact / eb:.5g} x "
+               "delta_EB")
+        return [("tip_deflection_m", Reference(eb, kind="theory:euler-bernoulli",
+                                               informative=True, reason=why))]
 
     def engine_differences(self, params, engine):
         p = self.resolve(params)

@@ -10,8 +10,8 @@ is t_c/200 (F_max sampled to 0.002 %, physics.md §1.2), the run 1.3 t_c: about 
 
 References (physics.md §1, §2): elastic Hertz/Hooke closed forms; with e < 1 the exact damped
 impact of :func:`theory.scaled_contact` (the same damping law the engines are given, clamped or
-not). With gravity on the wall geometry the gravity-free reference holds while
-g t_c / v ≤ 5e-4 (the impact speed includes the fall through the gap).
+not). With gravity on the wall geometry the reference includes it (the impact speed includes the
+fall through the gap, and gravity acts during the contact).
 """
 
 from __future__ import annotations
@@ -29,12 +29,11 @@ from .base import (
     Case,
     Observable,
     Parameter,
-    Reference,
     Tolerance,
     contact_law,
-    expected_restitution,
-    gravity_reason,
     impact_numbers,
+    impact_omega,
+    impact_references,
     sphere_material,
     wall_material,
 )
@@ -96,6 +95,10 @@ class ElasticImpact(Case):
         speed, _ = self._speeds(params)
         return impact_numbers(params, params["geometry"], speed).contact_time_s
 
+    def impact_omega(self, params):
+        speed, _ = self._speeds(params)
+        return impact_omega(params, params["geometry"], speed)
+
     def default_duration(self, params, dt_s):
         return (PRE_CONTACT * 1.1 + 1.0 + POST_CONTACT) * self.time_scale(params)
 
@@ -128,13 +131,7 @@ class ElasticImpact(Case):
     def theory(self, params):
         p = self.resolve(params)
         speed, _ = self._speeds(p)
-        imp = impact_numbers(p, p["geometry"], speed)
-        reason = gravity_reason(p["gravity_m_s2"], imp.contact_time_s, speed) \
-            if p["geometry"] == "sphere_wall" else ""
-        values = {"contact_time_s": imp.contact_time_s, "max_overlap_m": imp.max_overlap_m,
-                  "max_normal_force_N": imp.max_normal_force_N,
-                  "rebound_ratio": expected_restitution(p)}
-        return {k: Reference(v, valid=not reason, reason=reason) for k, v in values.items()}
+        return impact_references(p, p["geometry"], speed)
 
 
 def normal_series(trajectory: Trajectory, scenario: Scenario) -> obs.NormalSeries:

@@ -72,7 +72,6 @@ class FrictionSlope(Case):
                   # the value is replaced by SLIP_TOLERANCE_FRACTION · a t_end (tolerance_for)
                   "slip_velocity_m_s": Tolerance(0.0, "abs")}
     steps_per_contact = 100
-    damped_impact = False  # a resting contact: the damping only shapes the start-up transient
     teaching_variants = ({"friction": "0.1"}, {"rolling_friction": "0.1"})
 
     def validate(self, p: dict[str, Any]) -> None:

@@ -7,15 +7,16 @@ moving down at ``velocity_m_s``, under gravity along −z. Impact speed v = √(
 Defaults: Chung & Ooi (2011) test 3, alumina (E = 3.8e11 Pa, ν = 0.23, ρ = 4000 kg/m³,
 R = 2.5 mm) at 3.9 m/s with e = 0.5, released 0.1 mm above the wall: the elastic contact time is
 6.105 µs (physics.md §1.1), the damped one about 6.6 µs; the time step is t_c/200 and the whole
-run (fall through the gap, contact, 20 % more) about 1 100 steps. g t_c / v = 1.7e-5, well
-inside the validity bound 5e-4. (A drop from centimetres at rest is a valid teaching variant but
-costs millions of steps at this stiffness.)
+run (fall through the gap, contact, 20 % more) about 1 300 steps. (A drop from centimetres at
+rest is a valid teaching variant but costs millions of steps at this stiffness.)
 
 References: e itself where the engine reproduces it (``clamp_corrected``, or ``standard`` with
 tension), the clamped value of the standard law otherwise (damping.expected_restitution:
 0.5 → 0.5503); the contact time of the exact damped impact (Hertz: the scaled ODE solved to
-1e-12, reproducing physics.md §2.2's t_c(e)/t_c(1); Hooke: the linear dashpot). Both hold while
-g t_c / v ≤ 5e-4: gravity acting during the contact makes e velocity dependent (physics.md §2.2).
+1e-12, reproducing physics.md §2.2's t_c(e)/t_c(1); Hooke: the linear dashpot). Gravity acts
+during the contact and slows the rebound, by about 0.8 g t_c / v in e (physics.md §2.2: the
+measured e becomes velocity dependent), so with gravity both references are those of the same
+impact ODE with gravity included; without gravity e is the closed form.
 """
 
 from __future__ import annotations
@@ -32,12 +33,11 @@ from .base import (
     Case,
     Observable,
     Parameter,
-    Reference,
     Tolerance,
     contact_law,
-    expected_restitution,
-    gravity_reason,
     impact_numbers,
+    impact_omega,
+    impact_references,
     sphere_material,
     wall_material,
 )
@@ -94,6 +94,9 @@ class RestitutionDrop(Case):
     def time_scale(self, params):
         return impact_numbers(params, "sphere_wall", self.impact_speed(params)).contact_time_s
 
+    def impact_omega(self, params):
+        return impact_omega(params, "sphere_wall", self.impact_speed(params))
+
     def default_duration(self, params, dt_s):
         return self.time_to_impact(params) + (1.0 + POST_CONTACT) * self.time_scale(params)
 
@@ -118,10 +121,6 @@ class RestitutionDrop(Case):
 
     def theory(self, params):
         p = self.resolve(params)
-        v = self.impact_speed(p)
-        imp = impact_numbers(p, "sphere_wall", v)
-        reason = gravity_reason(p["gravity_m_s2"], imp.contact_time_s, v)
-        return {"restitution_measured": Reference(expected_restitution(p), valid=not reason,
-                                                  reason=reason),
-                "contact_time_s": Reference(imp.contact_time_s, valid=not reason,
-                                            reason=reason)}
+        refs = impact_references(p, "sphere_wall", self.impact_speed(p))
+        return {"restitution_measured": refs["rebound_ratio"],
+                "contact_time_s": refs["contact_time_s"]}

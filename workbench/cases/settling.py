@@ -77,7 +77,6 @@ from ..scenario import Scenario, Sphere, Wall
 from ..trajectory import Trajectory
 from . import theory as th
 from .base import (
-    MAX_DEFAULT_DT_FRACTION,
     PHYSICAL,
     Case,
     Observable,
@@ -93,6 +92,8 @@ from .base import (
 
 #: engines.md §6: the throughput set-up's time step.
 DEFAULT_DT_S = 1e-5
+#: ... within this fraction of dt_crit (``Settling.default_dt`` says why it is not 0.5).
+DT_FRACTION = 0.9
 #: Simulated time after the top of the lattice would have reached the floor in free fall.
 SETTLE_TIME_S = 0.2
 #: Seconds of simulated time between frames.
@@ -100,6 +101,9 @@ FRAME_INTERVAL_S = 0.01
 #: The most loaded static contact carries this multiple of the column weight (force chains;
 #: measured up to 3.9 at N = 1000, see the module docstring).
 FORCE_CHAIN_FACTOR = 4.0
+#: The most contacts (walls included) one sphere carries in the bed (measured: 8 in the settled
+#: beds of seeds 1 and 2 at N = 1000, own_solver; an impact during the fall has fewer).
+MAX_CONTACTS = 8
 #: The packing-fraction box keeps this many diameters from every wall, the floor and the top.
 WALL_MARGIN_DIAMETERS = 2.0
 #: Bed height: this quantile of the sphere tops.
@@ -176,7 +180,6 @@ class Settling(Case):
     not_measured = {"packing_fraction": "the interior sampling box is empty (lattice too "
                                         "narrow or bed too low)",
                     "settling_time_s": "the kinetic energy never fell below the threshold"}
-    damped_impact = False
 
     # --- parameters ----------------------------------------------------------------------
     def validate(self, p: dict[str, Any]) -> None:
@@ -236,7 +239,8 @@ class Settling(Case):
             contact=contact_law(p), dt_s=dt_s, duration_s=duration_s,
             output_every=output_every, walls=walls,
             gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]),
-            max_overlap_m=self.expected_overlap(p), force_dt=p["force_dt"],
+            max_overlap_m=self.expected_overlap(p), max_contacts=MAX_CONTACTS,
+            force_dt=p["force_dt"],
             labels=(("case", self.name), ("curves_not_comparable", CURVES_NOT_COMPARABLE)))
 
     # --- time ----------------------------------------------------------------------------
@@ -250,7 +254,7 @@ class Settling(Case):
         return th.hertz_impact(c.e_star, c.r_star, c.m_star, v).contact_time_s
 
     def default_dt(self, params, estimate):
-        """engines.md §6's 1e-5 s, or half the critical step when that is smaller.
+        """engines.md §6's 1e-5 s, or ``DT_FRACTION`` of the critical step when that is smaller.
 
         1e-5 s resolves the hardest settling impact (the lattice top's free-fall speed,
         about 0.66 m/s at N = 1000) with ~25 steps, fewer than the 100 the impact cases use:
@@ -258,8 +262,15 @@ class Settling(Case):
         N = 1000, seed 1): dt = 5e-6 s changes the bed height by -1.2 %, the mean height by
         -0.7 %, the packing fraction by +2.1 %, the coordination number by 0.0 % and the
         settling time by +2 %, each within about two seed-to-seed standard deviations and
-        within the tolerances."""
-        return min(DEFAULT_DT_S, MAX_DEFAULT_DT_FRACTION * estimate.dt_crit_s)
+        within the tolerances; own_solver gives the same bed statistics at 3e-6 s.
+
+        The fraction is larger than the impact cases' 0.5: dt_crit here (1.18e-5 s at
+        N = 1000) assumes every sphere carries ``MAX_CONTACTS`` contacts at the largest overlap
+        of the most loaded force chain, with their dashpots summed (damping ratio 1.2 of the
+        tangential–rotational mode), while the real bed is stable far beyond it — measured on
+        own_solver, seed 1: the same bed statistics, no blow-up, at 1e-5, 2e-5, 3e-5 and 4e-5 s.
+        """
+        return min(DEFAULT_DT_S, DT_FRACTION * estimate.dt_crit_s)
 
     def default_duration(self, params, dt_s):
         return self.fall_time(params) + SETTLE_TIME_S
@@ -309,7 +320,9 @@ class Settling(Case):
             reason = ("frictionless spheres pack denser than random loose packing; the "
                       "0.55-0.64 range is for frictional spheres")
         ref = Reference(0.5 * (low + high), kind="theory:random-packing", valid=not reason,
-                        reason=reason)
+                        reason=reason or "random loose to random close packing of frictional "
+                        "spheres, an empirical range a poured bed need not fall in",
+                        informative=True)
         rows.append(make_check(case=self.name, variant=variant or self.variant(p),
                                engine=engine, observable="packing_fraction",
                                value=observables.get("packing_fraction", math.nan),

@@ -11,7 +11,10 @@ and modulus E*:
 * damped, in the scaled variables of :func:`scaled_contact`: the damping law of DESIGN.md,
   F = F_el + γ_n δ̇ with γ_n = 2 ζ √(m* k) (Hooke) or γ_n = 2 √(5/6) ζ √(m* S_n),
   S_n = 2 E* √(R* δ) (Hertz), the force clamped at zero or not. The scaled equations are
-  integrated once per (model, ζ, clamped) with solve_ivp (DOP853, rtol 1e-12) and cached.
+  integrated once per (model, ζ, clamped, gravity) with solve_ivp (DOP853, rtol 1e-12) and
+  cached. Gravity pressing the sphere onto the wall enters the same equation: it slows the
+  rebound by about 0.8 g t_c/v in e (absolute), so a drop at e = 0.05 and 0.48 m/s
+  (g t_c/v = 4.6e-4) rebounds with 0.04964, −0.73 % (0.4999 at e = 0.5).
   The contact time is the time between the zero crossings of the overlap: with a clamped force
   the sphere separates (force zero) before the overlap closes and flies freely until it does.
 """
@@ -24,10 +27,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..timestep import effective_modulus, effective_shear_modulus
+from own_solver.materials import contact_moduli
 
-__all__ = ["HERTZ_TC_CONSTANT", "ImpactNumbers", "ScaledContact", "effective_modulus",
-           "effective_shear_modulus", "hertz_impact", "hooke_impact", "scaled_contact",
+__all__ = ["HERTZ_TC_CONSTANT", "ImpactNumbers", "NoRebound", "ScaledContact", "contact_moduli",
+           "hertz_impact", "hooke_impact", "scaled_contact",
            "damped_impact", "hertz_static_overlap", "Incline", "incline",
            "chain_tip_deflection", "euler_bernoulli_tip_deflection", "chain_direct_solve",
            "chain_natural_frequency", "bending_break_load", "tension_break_load",
@@ -92,17 +95,27 @@ def lsd_contact_time(zeta: float, clamped: bool) -> float:
     return tau + x / -v
 
 
+class NoRebound(ArithmeticError):
+    """The sphere does not leave the wall: gravity holds it (no end of contact to measure)."""
+
+
 @lru_cache(maxsize=256)
-def scaled_contact(model: str, zeta: float, clamped: bool) -> ScaledContact:
+def scaled_contact(model: str, zeta: float, clamped: bool, gravity: float = 0.0
+                   ) -> ScaledContact:
     """The damped impact x(0) = 0, x'(0) = 1 in scaled variables, solved numerically.
 
-    Hooke (τ = ω₀ t, x = δ ω₀/v, force unit k v/ω₀): x'' = −(x + 2ζ x').
+    Hooke (τ = ω₀ t, x = δ ω₀/v, force unit k v/ω₀): x'' = −(x + 2ζ x') + G.
     Hertz (x = δ/δ₀, τ = t v/δ₀ with δ₀ the elastic δ_max, force unit m* v²/δ₀):
-    x'' = −(5/4 x^{3/2} + (5/2) ζ x^{1/4} x') — the coefficient 5/2 = 2√(5/6)·√(15/8) is the
+    x'' = −(5/4 x^{3/2} + (5/2) ζ x^{1/4} x') + G — the coefficient 5/2 = 2√(5/6)·√(15/8) is the
     DESIGN.md law γ_n = 2√(5/6) ζ √(m* S_n) in these units.
-    ``clamped``: the force is max(0, ·) and the contact ends in free flight (see module doc).
+    ``gravity`` G is the body force pressing the sphere onto the wall in those units (Hertz:
+    g δ₀/v², Hooke: g/(v ω₀)); it acts through the free flight after separation too, so the
+    restitution and contact time are those a drop under gravity measures at the overlap's zero
+    crossings. ``clamped``: the force is max(0, ·); the sphere then separates (force zero)
+    before the overlap closes and flies freely until it does.
     Returns the scaled contact time (overlap zero crossings), separation time (force zero),
-    largest overlap, largest force and the restitution −x'(end).
+    largest overlap, largest force and the restitution −x'(end); raises :class:`NoRebound`
+    when the overlap does not return to zero (gravity holds the sphere on the wall).
     """
     from scipy.integrate import solve_ivp
     from scipy.optimize import minimize_scalar
@@ -119,7 +132,7 @@ def scaled_contact(model: str, zeta: float, clamped: bool) -> ScaledContact:
         return np.maximum(f, 0.0) if clamped else f
 
     def rhs(_t, y):
-        return [y[1], -float(force(y[0], y[1]))]
+        return [y[1], gravity - float(force(y[0], y[1]))]
 
     def ended(_t, y):
         return y[0]
@@ -130,26 +143,27 @@ def scaled_contact(model: str, zeta: float, clamped: bool) -> ScaledContact:
         x = max(y[0], 0.0)
         return 1.25 * x**1.25 + c * y[1] if hertz else x + c * y[1]
 
-    separated.terminal, separated.direction = True, -1.0
+    separated.terminal, separated.direction = False, -1.0
 
     if hertz:  # series start: x'' ≈ −c τ^{1/4} near τ = 0 (the x^{1/4} singularity)
         t0 = 1e-9
         y0 = [t0 - c * 16.0 / 45.0 * t0**2.25, 1.0 - 0.8 * c * t0**1.25]
     else:
         t0, y0 = 0.0, [0.0, 1.0]
-    events = [ended] + ([separated] if clamped and zeta > 0.0 else [])
+    clamps = clamped and zeta > 0.0
+    events = [ended] + ([separated] if clamps else [])
     t_end = 20.0 + 50.0 * zeta * (1.0 + zeta)
     sol = solve_ivp(rhs, (t0, t_end), y0, method="DOP853", rtol=1e-12, atol=1e-15,
                     events=events, dense_output=True)
-    if clamped and zeta > 0.0 and len(sol.t_events[1]):
-        t_sep = float(sol.t_events[1][0])
-        x_sep, v_sep = sol.y_events[1][0]
-        t_c, e = t_sep + x_sep / -v_sep, -v_sep
-    elif len(sol.t_events[0]):
-        t_sep = t_c = float(sol.t_events[0][0])
-        e = -sol.y_events[0][0][1]
-    else:
-        raise RuntimeError(f"no end of contact found for {model}, zeta={zeta}")
+    if not len(sol.t_events[0]):
+        raise NoRebound(f"the overlap does not return to zero ({model}, zeta={zeta}, "
+                        f"scaled gravity {gravity:.3g}): the sphere stays on the wall")
+    t_c = float(sol.t_events[0][0])
+    e = -float(sol.y_events[0][0][1])
+    t_sep = t_c
+    if clamps:
+        seps = [t for t in sol.t_events[1] if t < t_c]
+        t_sep = float(seps[-1]) if seps else t_c
     grid = np.linspace(t0, t_sep, 4001)
     xs, vs = sol.sol(grid)
     k = int(np.argmax(xs))
@@ -171,21 +185,23 @@ def scaled_contact(model: str, zeta: float, clamped: bool) -> ScaledContact:
 
 def damped_impact(model: str, zeta: float, clamped: bool, *, m_star: float, v: float,
                   e_star: float | None = None, r_star: float | None = None,
-                  k: float | None = None) -> ImpactNumbers:
-    """A damped (or elastic, ζ = 0) normal impact in SI, from :func:`scaled_contact`."""
+                  k: float | None = None, gravity_m_s2: float = 0.0) -> ImpactNumbers:
+    """A damped (or elastic, ζ = 0) normal impact in SI, from :func:`scaled_contact`;
+    ``gravity_m_s2`` presses the sphere onto the wall (0 for two spheres, whose relative
+    motion gravity does not change)."""
     if model == "hertz":
         elastic = hertz_impact(e_star, r_star, m_star, v)
-        if zeta == 0.0:
-            return elastic
         d0 = elastic.max_overlap_m
         t0, f0 = d0 / v, m_star * v * v / d0
+        scaled_gravity = gravity_m_s2 * d0 / (v * v)
     else:
         elastic = hooke_impact(k, m_star, v)
-        if zeta == 0.0:
-            return elastic
         w0 = math.sqrt(k / m_star)
         d0, t0, f0 = v / w0, 1.0 / w0, k * v / w0
-    s = scaled_contact(model, float(zeta), bool(clamped))
+        scaled_gravity = gravity_m_s2 / (v * w0)
+    if zeta == 0.0 and gravity_m_s2 == 0.0:
+        return elastic
+    s = scaled_contact(model, float(zeta), bool(clamped), float(scaled_gravity))
     return ImpactNumbers(s.contact_time * t0, s.max_overlap * d0, s.max_force * f0,
                          s.restitution, s.separation_time * t0)
 

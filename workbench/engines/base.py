@@ -26,6 +26,7 @@ import jinja2
 import numpy as np
 import pandas as pd
 
+from ..digest import files_identity
 from ..errors import (
     EngineInterrupted,
     EngineRunError,
@@ -222,6 +223,34 @@ def _kill_group(proc: subprocess.Popen) -> None:
     proc.wait()
 
 
+@dataclass(frozen=True)
+class ProbeResult:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def probe(argv: Sequence[str], *, timeout_s: float = 60.0, env: dict[str, str] | None = None,
+          cwd: str | os.PathLike | None = None) -> ProbeResult:
+    """Run a short helper command (a version probe, ``ldd``) and return its output. Like an
+    engine run it gets its own process group, stdin /dev/null and no shell; on timeout the
+    whole group is killed (a probe that hangs leaves nothing behind) and
+    ``subprocess.TimeoutExpired`` is raised."""
+    with subprocess.Popen([str(a) for a in argv], cwd=cwd, env=env, stdin=subprocess.DEVNULL,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          start_new_session=True) as proc:
+        try:
+            out, err = proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            _signal_group(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            raise
+        finally:
+            _signal_group(proc.pid, signal.SIGKILL)  # helpers the probe left running
+    return ProbeResult(proc.returncode, out.decode(errors="replace"),
+                       err.decode(errors="replace"))
+
+
 class Engine:
     """Base of the four adapters. Subclasses set ``name``, ``executable_names`` and implement
     ``_detect_version``, ``capabilities``, ``supports``, ``render``, ``command``, ``read``,
@@ -234,6 +263,14 @@ class Engine:
     #: Lines in the engine's output that mean failure even with exit status 0.
     error_markers: tuple[str, ...] = (r"^ERROR", r"^Traceback \(most recent call last\)")
     default_timeout_s: float = 600.0
+    #: A version probe that has not answered after this long is killed (with its children).
+    probe_timeout_s: float = 60.0
+    #: The most time steps the engine runs in one run (LIGGGHTS and LAMMPS refuse "run N"
+    #: beyond a 32-bit integer); None: no limit below the workbench's own.
+    max_steps: int | None = None
+    #: Measured speed of this machine's engine (see ``estimated_run_s``): start-up seconds,
+    #: seconds per step for a handful of spheres, and particle-steps per second in a bed.
+    speed: tuple[float, float, float] = (1.0, 1e-5, 1e6)
 
     def __init__(self, profile: Profile | None = None) -> None:
         self.profile = profile or Profile(self.name)
@@ -287,6 +324,32 @@ class Engine:
 
     def capabilities(self) -> list[str]:
         return []
+
+    def step_limit(self, scenario: Scenario) -> str:
+        """Why the engine cannot run this many steps, or '' when it can."""
+        if self.max_steps is not None and scenario.n_steps > self.max_steps:
+            return (f"{self.name} runs at most {self.max_steps} steps in one run; this scenario "
+                    f"needs {scenario.n_steps} ({scenario.duration_s:.6g} s at dt = "
+                    f"{scenario.dt_s:.6g} s)")
+        return ""
+
+    def estimated_run_s(self, scenario: Scenario) -> float:
+        """Wall time the run should take here: start-up + steps x (per-step overhead + spheres
+        / particle-steps per second), from the engine's measured ``speed``."""
+        startup, per_step, throughput = self.speed
+        return startup + scenario.n_steps * (per_step + len(scenario.spheres) / throughput)
+
+    # --- identity (part of the run key) ----------------------------------------------------
+    def identity_files(self) -> list[Path]:
+        """The files whose content decides what this engine computes: the executable, and the
+        libraries an adapter adds (its main shared library)."""
+        exe = self.executable()
+        return [Path(exe)] if exe else []
+
+    def identity(self) -> dict[str, str]:
+        """{path: SHA-256} of :meth:`identity_files`: another build (a different binary, a
+        patched library) gives another run key even with the same version string."""
+        return files_identity(self.identity_files())
 
     # --- the three steps -----------------------------------------------------------------
     def supports(self, scenario: Scenario) -> Support:

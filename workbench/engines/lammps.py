@@ -57,7 +57,6 @@ import importlib.util
 import math
 import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -65,10 +64,11 @@ import jinja2
 import numpy as np
 import pandas as pd
 
+from own_solver.materials import contact_moduli
+
 from .. import damping
 from ..errors import InputError, ParseError, UnstableRun
 from ..scenario import Material, Scenario, Wall
-from ..timestep import effective_modulus, effective_shear_modulus
 from ..trajectory import Trajectory, mechanical_energy
 from .base import (
     STDERR_FILE,
@@ -79,6 +79,7 @@ from .base import (
     RunRecord,
     Support,
     output_tail,
+    probe,
     scenario_file,
     template_environment,
 )
@@ -127,8 +128,7 @@ def partner_material(e1: float, nu1: float, e2: float, nu2: float) -> tuple[floa
         return 2.0 * e1, nu1
     if e1 == e2 and nu1 == nu2:
         return e1, nu1
-    e_star = effective_modulus(e1, nu1, e2, nu2)
-    g_star = effective_shear_modulus(e1, nu1, e2, nu2)
+    e_star, g_star = contact_moduli(e1, nu1, e2, nu2)
     r = g_star / e_star
     nu_x = (1.0 - 4.0 * r) / (1.0 - 2.0 * r)
     return 2.0 * (1.0 - nu_x * nu_x) * e_star, nu_x
@@ -185,6 +185,10 @@ class LammpsEngine(Engine):
                     "Python environment that runs the workbench, or set [engines.lammps] "
                     "executable in the workbench config")
     default_timeout_s = 600.0
+    max_steps = 2**31 - 1  # "run N": "Invalid run command N value" beyond a 32-bit integer
+    #: measured here: start-up 0.25 s, 22 µs per step of a sphere pair, 1.5e6 particle-steps/s
+    #: in a settled bed
+    speed = (0.25, 2.2e-5, 1.5e6)
 
     def __init__(self, profile=None) -> None:
         super().__init__(profile)
@@ -223,6 +227,13 @@ class LammpsEngine(Engine):
             return str(pkg / "lmp")
         return None
 
+    def identity_files(self) -> list[Path]:
+        """lmp and the liblammps.so beside it (the wheel's library holds the physics)."""
+        files = super().identity_files()
+        if files and (files[0].parent / "liblammps.so").exists():
+            files.append(files[0].parent / "liblammps.so")
+        return files
+
     def environment(self) -> dict[str, str]:
         """The profile environment plus the wheel's library path (never the user's job)."""
         env = self.profile.environment()
@@ -236,8 +247,7 @@ class LammpsEngine(Engine):
         return env
 
     def _detect_version(self, exe: str) -> str:
-        out = subprocess.run([exe, "-h"], env=self.environment(), stdin=subprocess.DEVNULL,
-                             capture_output=True, text=True, timeout=60)
+        out = probe([exe, "-h"], env=self.environment(), timeout_s=self.probe_timeout_s)
         text = out.stdout
         m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.+)", text)
         if out.returncode != 0 or not m:

@@ -51,6 +51,7 @@ walls, spheres behind a wall, materials outside LIGGGHTS' sanity limits (E >= 5e
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
@@ -75,6 +76,7 @@ from .base import (
     RunRecord,
     Support,
     output_tail,
+    probe,
     scenario_file,
     template_environment,
     template_folder,
@@ -322,6 +324,17 @@ def _load_expression(load) -> str:
     return "+".join(terms)
 
 
+@functools.lru_cache(maxsize=8)
+def _liggghts_libraries(exe: str) -> tuple[Path, ...]:
+    """The libliggghts shared libraries ``exe`` loads, from ``ldd`` (none if it cannot tell)."""
+    try:
+        out = probe(["ldd", exe], timeout_s=30)
+    except (OSError, subprocess.SubprocessError):
+        return ()
+    found = re.findall(r"libliggghts\S*\s+=>\s+(\S+)", out.stdout)
+    return tuple(Path(p) for p in found if Path(p).exists())
+
+
 class LiggghtsEngine(Engine):
     name = "liggghts"
     executable_names = ("liggghts",)
@@ -331,18 +344,30 @@ class LiggghtsEngine(Engine):
     error_markers = (r"ORTE_ERROR_LOG", r"MPI_ABORT was invoked", r"ERROR",
                      r"^Traceback \(most recent call last\)")
     default_timeout_s = 1800.0
+    max_steps = 2**31 - 1  # "run N" takes a 32-bit integer
+    #: measured here: start-up 0.5 s, 19 µs per step of a sphere pair, 3e6 particle-steps/s
+    #: in a settled bed
+    speed = (0.5, 1.9e-5, 3e6)
 
     # --- detection ---------------------------------------------------------------------------
     def _detect_version(self, exe: str) -> str:
         # in a scratch directory: LIGGGHTS writes log.liggghts into its working directory
         with tempfile.TemporaryDirectory(prefix="workbench-probe-") as scratch:
-            out = subprocess.run([exe, "-h", "-log", "none"], stdin=subprocess.DEVNULL,
-                                 capture_output=True, timeout=60, check=False, cwd=scratch)
-        text = out.stdout.decode(errors="replace") + out.stderr.decode(errors="replace")
+            out = probe([exe, "-h", "-log", "none"], cwd=scratch, env=self.environment(),
+                        timeout_s=self.probe_timeout_s)
+        text = out.stdout + out.stderr
         m = VERSION_RE.search(text)
         if not m:
             raise ValueError(f"no 'LIGGGHTS (Version ...)' line in the output of {exe} -h")
         return m.group(1)
+
+    def identity_files(self) -> list[Path]:
+        """The executable and the libliggghts it loads (Debian's liggghts is a small launcher
+        around libliggghts.so, where the physics is)."""
+        files = super().identity_files()
+        if files:
+            files += _liggghts_libraries(str(files[0]))
+        return files
 
     def capabilities(self) -> list[str]:
         return ["hertz", "hooke", "tangential-history", "tangential-damping-switch",

@@ -7,89 +7,56 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import own_solver as dem
 from own_solver import io as own_io
+from own_solver.materials import contact_moduli
 
 from .. import __version__
 from ..damping import damping_ratio
+from ..digest import tree_digest
 from ..errors import ParseError, UnstableRun
-from ..scenario import Scenario
-from ..timestep import effective_modulus, effective_shear_modulus
+from ..scenario import Scenario, to_model
 from ..trajectory import Trajectory
 from .base import Availability, Engine, InputBundle, RunRecord, Support, scenario_file
 
 MODEL_FILE = "model.json"
 
 
-def to_model(scenario: Scenario) -> dem.Model:
-    """Translate the engine-neutral scenario into own_solver's structure-of-arrays model."""
-    names = [m.name for m in scenario.materials]
-    index = {n: k for k, n in enumerate(names)}
-    spheres = scenario.spheres
-    model_spheres = dem.Spheres(
-        id=np.array([s.id for s in spheres], dtype=np.int64),
-        position_m=np.array([s.position_m for s in spheres], dtype=float),
-        velocity_m_s=np.array([s.velocity_m_s for s in spheres], dtype=float),
-        angular_velocity_rad_s=np.array([s.angular_velocity_rad_s for s in spheres],
-                                        dtype=float),
-        radius_m=np.array([s.radius_m for s in spheres], dtype=float),
-        density_kg_m3=np.array([s.density_kg_m3 for s in spheres], dtype=float),
-        material=np.array([index[s.material] for s in spheres], dtype=np.int64),
-        fixed=np.array([s.fixed for s in spheres], dtype=bool),
-    )
-    materials = tuple(dem.Material(youngs_modulus_Pa=m.youngs_modulus_Pa,
-                                   poisson_ratio=m.poisson_ratio) for m in scenario.materials)
-    walls = tuple(dem.Wall(point_m=w.point_m, normal=w.normal, material=index[w.material])
-                  for w in scenario.walls)
-    law = scenario.contact
-    contact = dem.ContactLaw(
-        normal_model=law.normal_model, normal_stiffness_N_m=law.normal_stiffness_N_m,
-        tangential_stiffness_N_m=None, restitution=law.restitution, friction=law.friction,
-        rolling_friction=law.rolling_friction,
-        tension_at_separation=law.tension_at_separation, damping_law=law.damping_law,
-        tangential_damping=law.tangential_damping)
-    row = {s.id: k for k, s in enumerate(spheres)}
-    bonds = None
-    if scenario.bonds:
-        bm = scenario.bond_material
-        i = np.array([row[b.i] for b in scenario.bonds], dtype=np.int64)
-        j = np.array([row[b.j] for b in scenario.bonds], dtype=np.int64)
-        radius = model_spheres.radius_m
-        n = len(scenario.bonds)
-        bonds = dem.Bonds(
-            i=i, j=j,
-            youngs_modulus_Pa=np.full(n, bm.youngs_modulus_Pa),
-            poisson_ratio=np.full(n, bm.poisson_ratio),
-            radius_m=bm.radius_ratio * np.minimum(radius[i], radius[j]),
-            tensile_strength_Pa=np.full(n, bm.tensile_strength_Pa),
-            shear_strength_Pa=np.full(n, bm.shear_strength_Pa))
-    capillary = None
-    if scenario.capillary is not None:
-        c = scenario.capillary
-        capillary = dem.Capillary(volume_m3=c.volume_m3,
-                                  surface_tension_N_m=c.surface_tension_N_m,
-                                  contact_angle_rad=c.contact_angle_rad)
-    loads = tuple(dem.Load(sphere=row[ld.sphere_id], direction=ld.direction,
-                           times_s=ld.times_s, forces_N=ld.forces_N) for ld in scenario.loads)
-    return dem.Model(spheres=model_spheres, materials=materials, walls=walls, contact=contact,
-                     bonds=bonds, capillary=capillary, loads=loads,
-                     gravity_m_s2=scenario.gravity_m_s2,
-                     global_damping=dem.GlobalDamping(local=scenario.local_damping,
-                                                      viscous_1_s=0.0))
-
-
 class OwnEngine(Engine):
     name = "own"
     install_hint = "own_solver ships with the workbench"
 
+    def estimated_run_s(self, scenario: Scenario) -> float:
+        """Measured here: start-up about 1.5 s; the compiled loop (no bonds, no liquid bridges)
+        about 2 µs a step plus 3e6 particle-steps/s, the numpy reference about 0.4 ms a step
+        plus 3e6 particle-steps/s."""
+        compiled = not scenario.bonds and scenario.capillary is None
+        per_step = 2e-6 if compiled else 4e-4
+        return 1.5 + scenario.n_steps * (per_step + len(scenario.spheres) / 3e6)
+
+    def executable(self) -> str:
+        """The Python that runs ``-m own_solver``: the configured one, else this interpreter."""
+        return self.profile.executable or sys.executable
+
     def _probe(self) -> Availability:
-        exe = self.profile.executable or sys.executable
+        exe = self.executable()
+        if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
+            return Availability(False, reason=f"executable {exe} (configured in "
+                                f"{self.profile.source}) does not exist or is not executable; "
+                                "own runs as `PYTHON -m own_solver`, so give a Python "
+                                "interpreter that has the workbench installed", executable=exe)
         return Availability(True, version=__version__, executable=exe)
+
+    def identity(self) -> dict[str, str]:
+        """The Python that runs the solver and the digest of own_solver's source: a changed
+        law changes the run key although the version string stays."""
+        out = super().identity()
+        out["own_solver sources"] = tree_digest(Path(dem.__file__).parent)
+        return out
 
     def capabilities(self) -> list[str]:
         return ["hertz", "hooke", "tension-or-clamp", "mindlin-tangential", "rolling-epsd",
@@ -113,6 +80,8 @@ class OwnEngine(Engine):
             argv.append("--force-dt")
         if scenario.max_overlap_m:
             argv += ["--max-overlap", repr(scenario.max_overlap_m)]
+        if scenario.max_contacts:
+            argv += ["--max-contacts", str(int(scenario.max_contacts))]
         return argv
 
     def check_output(self, record: RunRecord) -> None:
@@ -170,10 +139,8 @@ class OwnEngine(Engine):
         partners.append(("sphere_sphere", mat, s.radius_m, s.mass_kg))
         out: dict[str, float] = {"expected_overlap_m": overlap}
         for label, other, radius, mass in partners:
-            e_star = effective_modulus(mat.youngs_modulus_Pa, mat.poisson_ratio,
-                                       other.youngs_modulus_Pa, other.poisson_ratio)
-            g_star = effective_shear_modulus(mat.youngs_modulus_Pa, mat.poisson_ratio,
-                                             other.youngs_modulus_Pa, other.poisson_ratio)
+            e_star, g_star = contact_moduli(mat.youngs_modulus_Pa, mat.poisson_ratio,
+                                            other.youngs_modulus_Pa, other.poisson_ratio)
             r_star = s.radius_m if math.isinf(radius) else s.radius_m * radius / (
                 s.radius_m + radius)
             m_star = s.mass_kg if math.isinf(mass) else s.mass_kg * mass / (s.mass_kg + mass)

@@ -35,7 +35,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import subprocess
 from pathlib import Path
 
 import jinja2
@@ -50,6 +49,7 @@ from .base import (
     InputBundle,
     RunRecord,
     Support,
+    probe,
     scenario_file,
     template_environment,
 )
@@ -117,6 +117,9 @@ class YadeEngine(Engine):
     name = "yade"
     executable_names = ("yade",)
     install_hint = "install the Debian package: apt-get install --no-install-recommends yade"
+    #: measured here: start-up 2.5 s, 160 µs per step of a sphere pair (the per-step Python
+    #: sampling), 4e5 particle-steps/s in a settled bed
+    speed = (2.5, 1.6e-4, 4e5)
     error_markers = Engine.error_markers + (
         r"^terminate called after throwing",
         r"Undefined or ambiguous IPhys dispatch",
@@ -124,12 +127,24 @@ class YadeEngine(Engine):
 
     # --- detection -----------------------------------------------------------------------
     def _detect_version(self, exe: str) -> str:
-        out = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=60,
-                             stdin=subprocess.DEVNULL)
+        out = probe([exe, "--version"], env=self.environment(), timeout_s=self.probe_timeout_s)
         m = re.search(r"Yade version:\s*(\S+)", out.stdout + out.stderr)
         if not m:
             raise ValueError(f"no 'Yade version:' line in the output of {exe} --version")
         return m.group(1)
+
+    def identity_files(self) -> list[Path]:
+        """The ``yade`` script and the DEM libraries it loads (``lib/<arch>/yade-<flavour>/``:
+        libpkg_dem, libpkg_common), found beside the resolved script."""
+        files = super().identity_files()
+        if files:
+            script = files[0].resolve()
+            prefix = script.parent.parent
+            for folder in sorted(prefix.glob(f"lib/*/{script.name}")) + [
+                    prefix / "lib" / script.name]:
+                files += [folder / name for name in ("libpkg_dem.so", "libpkg_common.so")
+                          if (folder / name).exists()]
+        return files
 
     def capabilities(self) -> list[str]:
         return ["hertz-mindlin", "walls-hertzian", "walls-axis-aligned-only", "hooke-viscel",

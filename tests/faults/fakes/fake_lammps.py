@@ -5,7 +5,9 @@ workbench profile's ``env``):
 
 * ``FAKE_MODE`` — one mode for every run, or
 * ``FAKE_PLAN`` — a JSON object from the first sphere's speed (``repr`` of ``|v|`` in
-  scenario.json) to a mode, so one suite can exercise every fault at once.
+  scenario.json) to a mode, so one suite can exercise every fault at once, or
+* ``FAKE_PLAN_FILE`` — the path of a file holding that JSON object (a test can "fix the engine"
+  by rewriting the file, without changing the configuration, which is part of the run key).
 
 Modes: ``ok`` (run the real engine), ``crash`` (SIGSEGV), ``hang`` (never returns; a child
 process hangs too, both pids written to ``fake_pids.txt``), ``error`` (real run, then an ERROR
@@ -32,6 +34,8 @@ DUMP = Path("particles.dump")
 
 def mode() -> str:
     plan = os.environ.get("FAKE_PLAN")
+    if os.environ.get("FAKE_PLAN_FILE"):
+        plan = Path(os.environ["FAKE_PLAN_FILE"]).read_text()
     if plan:
         spheres = json.loads(Path("scenario.json").read_text())["spheres"]
         speed = math.sqrt(sum(c * c for c in spheres[0]["velocity_m_s"]))

@@ -22,13 +22,18 @@ def toml_string(value: str) -> str:
 
 
 def write_fake_config(path: Path, *, mode: str | None = None, plan: dict | None = None,
+                      plan_file: Path | None = None,
                       extra_env: dict[str, str] | None = None) -> Path:
-    """A workbench config whose [engines.lammps] executable is the fake."""
+    """A workbench config whose [engines.lammps] executable is the fake (``plan_file``: the plan
+    is read from that file at every run, so it can change while the config stays the same)."""
     env = {"FAKE_REAL": real_lmp() or "lmp"}
     if mode:
         env["FAKE_MODE"] = mode
-    if plan:
+    if plan and plan_file is None:
         env["FAKE_PLAN"] = json.dumps(plan)
+    if plan_file is not None:
+        Path(plan_file).write_text(json.dumps(plan or {}))
+        env["FAKE_PLAN_FILE"] = str(plan_file)
     env.update(extra_env or {})
     body = ", ".join(f"{k} = {toml_string(v)}" for k, v in env.items())
     path.write_text(f"[engines.lammps]\nexecutable = {toml_string(str(FAKE_LAMMPS))}\n"
