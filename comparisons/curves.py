@@ -54,6 +54,8 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
+from own_solver import strict_json
+
 from .pairwise import ENGINE_PREFIX, check_row, group_runs
 
 #: Tolerances as data: curve kind -> tolerance on the max-norm error (relative).
@@ -106,15 +108,7 @@ def read_table(run_dir: Path | None, name: str) -> pd.DataFrame | None:
 
 
 def _decode(obj: Any) -> Any:
-    if obj == "inf":
-        return math.inf
-    if obj == "-inf":
-        return -math.inf
-    if isinstance(obj, dict):
-        return {k: _decode(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_decode(v) for v in obj]
-    return obj
+    return strict_json.decode(obj)
 
 
 # --- geometry of the scenario -------------------------------------------------------------

@@ -25,6 +25,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from own_solver import strict_json
+
 from .curves import curve_checks
 from .files import atomic_write_text
 from .pairwise import cross_engine_checks, is_cross_engine
@@ -49,24 +51,9 @@ def complete_summary(out_dir: Path | None, summary: Mapping[str, Any]) -> dict[s
     return full
 
 
-def strict(obj: Any, *, parameter: bool = False) -> Any:
+def strict(obj: Any) -> Any:
     """Strict-JSON values: NaN → null; ±inf → "inf"/"-inf" under parameters, else null."""
-    if isinstance(obj, bool) or obj is None or isinstance(obj, str | int):
-        return obj
-    if isinstance(obj, float):
-        if math.isnan(obj):
-            return None
-        if math.isinf(obj):
-            return ("inf" if obj > 0 else "-inf") if parameter else None
-        return obj
-    if isinstance(obj, Mapping):
-        return {str(k): strict(v, parameter=parameter or k in _PARAMETER_KEYS)
-                for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [strict(v, parameter=parameter) for v in obj]
-    if hasattr(obj, "item"):  # numpy scalar
-        return strict(obj.item(), parameter=parameter)
-    return str(obj)
+    return strict_json.encode(obj, infinity="null", string_infinity_under=_PARAMETER_KEYS)
 
 
 def dumps_strict(summary: Mapping[str, Any]) -> str:

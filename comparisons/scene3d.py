@@ -11,7 +11,6 @@ from __future__ import annotations
 import base64
 import io
 import json
-import math
 import os
 import subprocess
 import sys
@@ -21,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from own_solver import strict_json
 
 TIMEOUT_S = 180.0
 SIZE = (640, 420)
@@ -106,26 +107,12 @@ def _child_main(argv: list[str]) -> int:
 
 
 def _decode(obj):
-    if obj == "inf":
-        return math.inf
-    if isinstance(obj, dict):
-        return {k: _decode(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_decode(v) for v in obj]
-    return obj
+    return strict_json.decode(obj)
 
 
 def _encode(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return "inf" if obj > 0 else None
-    if isinstance(obj, dict):
-        return {k: _encode(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_encode(v) for v in obj]
-    return obj
+    return strict_json.encode(obj, infinity="string")
 
-
-# --- matplotlib fallback --------------------------------------------------------------------
 def render_matplotlib(scenario: Mapping[str, Any]) -> bytes:
     from matplotlib.figure import Figure
 

@@ -11,7 +11,6 @@ with ``own_solver.schema_version`` in its file metadata.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import fields
 from pathlib import Path
 
@@ -22,6 +21,7 @@ import pyarrow.parquet as pq
 
 from .errors import ModelError
 from .model import Bonds, Capillary, ContactLaw, GlobalDamping, Load, Material, Model, Spheres, Wall
+from .strict_json import decode, encode
 
 FORMAT = "own_solver.model"
 SCHEMA_VERSION = 1
@@ -29,23 +29,8 @@ TABLES = ("particles", "contacts", "bonds", "energy")
 
 
 def _plain(value):
-    """numpy / tuples -> JSON values; inf -> "inf"."""
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        if math.isnan(value):
-            raise ValueError("NaN cannot be serialised")
-        return value
-    return value
+    """numpy / tuples -> JSON values; inf -> "inf" (strict_json); NaN is refused."""
+    return encode(value, nan="error")
 
 
 def _part_to_dict(part) -> dict:
@@ -76,14 +61,8 @@ def model_to_json(model: Model, indent: int | None = 1) -> str:
 
 
 def _numbers(value):
-    """JSON values -> Python values with "inf" restored."""
-    if isinstance(value, list):
-        return [_numbers(v) for v in value]
-    if value == "inf":
-        return math.inf
-    if value == "-inf":
-        return -math.inf
-    return value
+    """JSON values -> Python values with "inf" restored (strict_json)."""
+    return decode(value)
 
 
 def _build(kind, name: str, data, arrays: dict | None = None):

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from own_solver import strict_json
+
 from . import __version__
 from .cases import get_case
 from .engines import Engine, get_engine
@@ -98,21 +100,8 @@ class Prepared:
 
 
 def _jsonable(value: Any) -> Any:
-    if isinstance(value, bool) or value is None or isinstance(value, str | int):
-        return value
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return None if math.isnan(value) else value
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    if hasattr(value, "item"):  # numpy scalars
-        return _jsonable(value.item())
-    return value
+    """A record as strict JSON (own_solver.strict_json): inf "inf", NaN null, paths text."""
+    return strict_json.encode(value)
 
 
 @dataclass(frozen=True)

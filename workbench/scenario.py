@@ -14,6 +14,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
+from own_solver import strict_json
+
 from .errors import InputError
 
 if TYPE_CHECKING:
@@ -391,30 +393,12 @@ class Scenario:
 
 
 def _encode(obj: Any) -> Any:
-    """Make a structure strict-JSON safe: infinities become the strings "inf"/"-inf"."""
-    if isinstance(obj, float):
-        if math.isinf(obj):
-            return "inf" if obj > 0 else "-inf"
-        if math.isnan(obj):
-            return None
-        return obj
-    if isinstance(obj, dict):
-        return {k: _encode(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_encode(v) for v in obj]
-    return obj
+    """Strict JSON: infinities become the strings "inf"/"-inf" (own_solver.strict_json)."""
+    return strict_json.encode(obj)
 
 
 def _decode(obj: Any) -> Any:
-    if obj == "inf":
-        return math.inf
-    if obj == "-inf":
-        return -math.inf
-    if isinstance(obj, dict):
-        return {k: _decode(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_decode(v) for v in obj]
-    return obj
+    return strict_json.decode(obj)
 
 
 def to_model(scenario: Scenario) -> dem.Model:

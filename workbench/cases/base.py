@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from comparisons.checks import Check, Reference, Tolerance, error_check, make_check
+from own_solver import strict_json
 from own_solver.damping import half_step_restitution_error
 from own_solver.normal import hertz_tangent_stiffness
 
@@ -143,11 +144,8 @@ class Parameter:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``workbench cases --json`` entry (strict JSON: inf is the string "inf")."""
-        default = self.default
-        if isinstance(default, float) and math.isinf(default):
-            default = "inf"
-        return {"name": self.name, "default": default, "unit": self.unit, "range": self.range,
-                "meaning": self.meaning}
+        return {"name": self.name, "default": strict_json.encode(self.default),
+                "unit": self.unit, "range": self.range, "meaning": self.meaning}
 
 
 @dataclass(frozen=True)
@@ -494,17 +492,7 @@ class Case:
 
 def _json_safe(obj: Any) -> Any:
     """Strict JSON: NaN becomes None, infinities the strings "inf" / "-inf"."""
-    if isinstance(obj, float):
-        if math.isnan(obj):
-            return None
-        if math.isinf(obj):
-            return "inf" if obj > 0 else "-inf"
-        return obj
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    return obj
+    return strict_json.encode(obj)
 
 
 # --- helpers shared by the contact cases ------------------------------------------------------
