@@ -11,8 +11,12 @@ demo: setup
 	$(VENV)/bin/workbench doctor
 	$(VENV)/bin/workbench run --out results/demo
 
+# Two pytest-xdist workers (TEST_WORKERS=0: one process, no workers). --dist loadscope keeps
+# a module's tests, and so its module-scoped engine runs, on one worker: no run is repeated.
+TEST_WORKERS ?= 2
+
 test: setup
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadscope
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -1,6 +1,7 @@
 """Check rows: one observable of one run against one reference, with a verdict and its reason.
 
-A :class:`Check` has exactly the DESIGN.md fields. The verdict logic (:func:`compare`), first
+A :class:`Check` has exactly the docs/contracts.md fields. The verdict logic (:func:`compare`),
+first
 that applies:
 
 * the reference is outside its range of validity (``Reference.valid`` false), or there is no
@@ -204,3 +205,15 @@ def error_checks(*, case: str, variant: str, engine: str, observables: Iterable[
     """``error`` rows: the run errored, timed out, was interrupted or went unstable."""
     return status_checks(case=case, variant=variant, engine=engine, observables=observables,
                          verdict="error", reason=reason, **kw)
+
+
+def stability_check(*, case: str, variant: str, engine: str, status: str) -> Check:
+    """The row of a variant run above the critical time step, which must blow up: value the
+    run's status, reference ``unstable``; ``pass`` when the blow-up was detected."""
+    unstable = status == "unstable"
+    return Check(case=case, variant=variant, engine=engine, observable="stability",
+                 value=status, reference="unstable", reference_kind="theory", abs_error=None,
+                 rel_error=None, tolerance=None, tolerance_kind="abs",
+                 verdict="pass" if unstable else "fail",
+                 reason="" if unstable else "dt above the critical time step should blow up; "
+                 f"run status was {status}")

@@ -4,21 +4,17 @@ For each (case, variant) and each ordered pair of engines (A, reference B) whose
 the time series of the *sphere of interest* are read from each run directory's
 ``particles.parquet`` and compared on a common time base:
 
-* the sphere of interest is the loaded sphere when the scenario has applied loads (the beam
-  tip), else the first sphere that is not fixed, else the first sphere;
-* its *direction*: the load direction when it is loaded, else the normal of the nearest wall
-  at t = 0 or the line from its nearest unbonded partner sphere (whichever is closer), else the
-  gravity direction, else z. A
-  direction along a coordinate axis uses that column (``fz_N``, ``vz_m_s``), any other the
-  projection (``fn_N``, ``vn_m_s``). On a slope (gravity not along the wall normal) the velocity
-  is taken along the down-slope direction instead;
+* the sphere, its wall or partner and the directions are the case's declared *focus* of the
+  variant (``summary.json`` ``cases``, :class:`comparisons.declarations.Focus`; the default is
+  ``workbench.cases.base.default_focus``). A direction along a coordinate axis uses that column
+  (``fz_N``, ``vz_m_s``), any other the projection (``fn_N``, ``vn_m_s``);
 * the overlap comes from positions and the scenario's geometry (``scenario.json``):
   δ = R − (x − p)·n for a wall through p with normal n, δ = R₁ + R₂ − |x₁ − x₂| for a partner,
   clipped at 0 (the free flight before and after is kinematics, not contact).
 
-A scenario whose labels carry ``curves_not_comparable`` (e.g. the many-sphere ``settling``
-case: one sphere's path in a chaotic bed diverges between engines from round-off on, while the
-bed's statistics agree) gets ``not-comparable`` curve rows with that label's text as the reason.
+A focus declared not comparable (e.g. the many-sphere ``settling`` case: one sphere's path in a
+chaotic bed diverges between engines from round-off on, while the bed's statistics agree) gets
+``not-comparable`` curve rows with the declared reason.
 
 Error measure (document of record). Both series are linearly interpolated onto a uniform grid
 spanning the *overlap* of the two time ranges, with as many points as the denser series has there
@@ -38,7 +34,7 @@ not) differs from the others in that one sample only — 2.8 % of F_max in one o
 a clamped Hertz drop while the curves otherwise agree to 1e-4. The max-norm measures where a
 sample falls relative to a discontinuity; the L2 error measures whether two curves agree, as
 the normalised integral errors of the DEM benchmarks do (Kratos: L1 over the reference,
-physics.md §3.4). The max-norm is still reported.
+docs/theory.md#published-agreement-and-tolerances). The max-norm is still reported.
 """
 
 from __future__ import annotations
@@ -56,6 +52,7 @@ import pyarrow.parquet as pq
 
 from own_solver import strict_json
 
+from .declarations import Focus, declarations_of
 from .pairwise import ENGINE_PREFIX, check_row, group_runs
 
 #: Tolerances as data: curve kind -> tolerance on the max-norm error (relative).
@@ -118,70 +115,35 @@ def _unit(v: Iterable[float]) -> np.ndarray:
     return v / n if n > 0 else np.array([0.0, 0.0, 1.0])
 
 
-def sphere_of_interest(scenario: Mapping[str, Any]) -> dict[str, Any]:
-    spheres = scenario["spheres"]
-    loaded = {ld["sphere_id"] for ld in scenario.get("loads") or []}
-    for s in spheres:
-        if s["id"] in loaded:
-            return s
-    for s in spheres:
-        if not s.get("fixed"):
-            return s
-    return spheres[0]
-
-
 @dataclass(frozen=True)
 class Geometry:
-    """What the curves of one scenario are measured along."""
+    """What the curves of one run are measured along: the case's declared focus, with the
+    focus sphere, its wall or partner from the run's scenario."""
 
+    focus: Focus
     sphere: dict[str, Any]
-    force_dir: np.ndarray
-    velocity_dir: np.ndarray
     wall: dict[str, Any] | None = None
     partner: dict[str, Any] | None = None
 
     @property
-    def partner_kind(self) -> str | None:
-        return "wall" if self.wall else ("sphere" if self.partner else None)
+    def force_dir(self) -> np.ndarray:
+        return _unit(self.focus.force_direction)
+
+    @property
+    def velocity_dir(self) -> np.ndarray:
+        return _unit(self.focus.velocity_direction)
 
 
-def scenario_geometry(scenario: Mapping[str, Any]) -> Geometry:
-    s = sphere_of_interest(scenario)
-    x0 = np.asarray(s["position_m"], dtype=float)
-    r = float(s["radius_m"])
-    wall, partner = None, None
-    best = math.inf
-    loads = [ld for ld in scenario.get("loads") or [] if ld["sphere_id"] == s["id"]]
-    for w in [] if loads else scenario.get("walls") or []:
-        n = _unit(w["normal"])
-        gap = float(np.dot(x0 - np.asarray(w["point_m"], float), n)) - r
-        if gap < best:
-            best, wall = gap, w
-    bonded = {(b["i"], b["j"]) for b in scenario.get("bonds") or []}
-    for p in [] if loads else scenario["spheres"]:
-        if p["id"] == s["id"] or (s["id"], p["id"]) in bonded or (p["id"], s["id"]) in bonded:
-            continue
-        gap = float(np.linalg.norm(x0 - np.asarray(p["position_m"], float))) - r - float(
-            p["radius_m"])
-        if gap < best:
-            best, wall, partner = gap, None, p
-    gravity = np.asarray(scenario.get("gravity_m_s2") or (0, 0, 0), dtype=float)
-    if wall is not None:
-        n = _unit(wall["normal"])
-    elif partner is not None:
-        n = _unit(x0 - np.asarray(partner["position_m"], float))
-    elif loads:
-        n = _unit(loads[0]["direction"])
-    elif np.linalg.norm(gravity) > 0:
-        n = _unit(-gravity)
-    else:
-        n = np.array([0.0, 0.0, 1.0])
-    v_dir = n
-    if wall is not None and np.linalg.norm(gravity) > 0:
-        tangential = gravity - np.dot(gravity, n) * n
-        if np.linalg.norm(tangential) > 1e-9 * np.linalg.norm(gravity):
-            v_dir = _unit(tangential)
-    return Geometry(sphere=s, force_dir=n, velocity_dir=v_dir, wall=wall, partner=partner)
+def focus_geometry(scenario: Mapping[str, Any], focus: Focus) -> Geometry | None:
+    """The focus in the scenario's terms, or None when its sphere is not in the scenario."""
+    by_id = {s["id"]: s for s in scenario["spheres"]}
+    sphere = by_id.get(focus.sphere_id)
+    if sphere is None:
+        return None
+    wall = next((w for w in scenario.get("walls") or () if w.get("id") == focus.wall_id), None) \
+        if focus.wall_id is not None else None
+    partner = by_id.get(focus.partner_id) if focus.partner_id is not None else None
+    return Geometry(focus, sphere, wall, partner)
 
 
 def _axis(direction: np.ndarray) -> int | None:
@@ -227,9 +189,12 @@ class Series:
     y: np.ndarray
 
 
-def run_series(particles: pd.DataFrame, scenario: Mapping[str, Any]) -> list[Series]:
-    """The force–, overlap– and velocity–time series of the sphere of interest."""
-    geom = scenario_geometry(scenario)
+def run_series(particles: pd.DataFrame, scenario: Mapping[str, Any],
+               focus: Focus) -> list[Series]:
+    """The force–, overlap– and velocity– (or displacement–) time series of the focus."""
+    geom = focus_geometry(scenario, focus)
+    if geom is None:
+        return []
     s = particles[particles["id"] == geom.sphere["id"]].sort_values("t_s")
     if len(s) == 0:
         return []
@@ -240,7 +205,7 @@ def run_series(particles: pd.DataFrame, scenario: Mapping[str, Any]) -> list[Ser
     delta = overlap_series(particles, geom)
     if delta is not None:
         out.append(Series("curve:overlap_m(t)", "overlap", "m", t, delta))
-    if float(scenario.get("local_damping") or 0.0) > 0.0:
+    if focus.quantity == "displacement":
         # Quasi-static (Cundall-damped) runs: the residual velocities are tiny and set by how
         # each engine applies the damping within a step, so the displacement is the curve
         # that carries the physics.
@@ -298,8 +263,9 @@ def _tolerance(kind: str, tolerances: Mapping[str, float]) -> float:
     return float(tolerances.get(kind, tolerances.get("default", CURVE_TOLERANCES["default"])))
 
 
-def load_run_series(run: Mapping[str, Any], out_dir: Path | None) -> tuple[list[Series], str]:
-    """(series, "") or ([], why not)."""
+def load_run_series(run: Mapping[str, Any], out_dir: Path | None, focus: Focus
+                    ) -> tuple[list[Series], str]:
+    """(series of the focus, "") or ([], why not)."""
     run_dir = resolve_run_dir(run, out_dir)
     if run_dir is None:
         return [], f"{run['engine']}: run directory {run.get('run_dir')!r} not found"
@@ -309,19 +275,7 @@ def load_run_series(run: Mapping[str, Any], out_dir: Path | None) -> tuple[list[
     particles = read_table(run_dir, "particles")
     if particles is None:
         return [], f"{run['engine']}: no particles.parquet rows in {run_dir.name}"
-    return run_series(particles, scenario), ""
-
-
-#: Scenario label whose value says why one sphere's curves cannot be compared between engines.
-NOT_COMPARABLE_LABEL = "curves_not_comparable"
-
-
-def curves_not_comparable(run: Mapping[str, Any], out_dir: Path | None) -> str:
-    """The scenario's ``curves_not_comparable`` label of a run, or ""."""
-    scenario = read_scenario(resolve_run_dir(run, out_dir))
-    if not scenario:
-        return ""
-    return str(dict(tuple(p) for p in scenario.get("labels") or ()).get(NOT_COMPARABLE_LABEL, ""))
+    return run_series(particles, scenario, focus), ""
 
 
 def first_break_time(run: Mapping[str, Any], out_dir: Path | None) -> float:
@@ -335,16 +289,18 @@ def first_break_time(run: Mapping[str, Any], out_dir: Path | None) -> float:
 
 def curve_checks(summary: Mapping[str, Any], out_dir: Path | None, *,
                  tolerances: Mapping[str, float] = CURVE_TOLERANCES) -> list[dict[str, Any]]:
-    """Check rows ``curve:<column>(t)`` for every (case, variant, engine, reference engine)."""
+    """Check rows ``curve:<column>(t)`` for every (case, variant, engine, reference engine)
+    whose case declares a focus for the variant (summary ``cases``)."""
     rows: list[dict[str, Any]] = []
     cache: dict[int, tuple[list[Series], str]] = {}
-
+    declared = declarations_of(summary)
     breaks: dict[int, float] = {}
+    focus_of: dict[int, Focus] = {}
 
     def series_of(run):
         if id(run) not in cache:
-            cache[id(run)] = (load_run_series(run, out_dir) if run.get("status") == "ok"
-                              else ([], ""))
+            cache[id(run)] = (load_run_series(run, out_dir, focus_of[id(run)])
+                              if run.get("status") == "ok" else ([], ""))
         return cache[id(run)]
 
     def break_of(run):
@@ -353,8 +309,13 @@ def curve_checks(summary: Mapping[str, Any], out_dir: Path | None, *,
         return breaks[id(run)]
 
     for (case, variant), group in group_runs(summary.get("runs", [])).items():
-        if len(group) < 2:
+        if len(group) < 2 or case not in declared:
             continue
+        variant_declared = declared[case].variant(variant)
+        if variant_declared is None or variant_declared.focus is None:
+            continue
+        for run in group:
+            focus_of[id(run)] = variant_declared.focus
         names: list[tuple[str, str]] = []   # (name, kind) in first-seen order
         for run in group:
             for s in series_of(run)[0]:
@@ -362,8 +323,7 @@ def curve_checks(summary: Mapping[str, Any], out_dir: Path | None, *,
                     names.append((s.name, s.kind))
         if not names:
             continue
-        why_not = next((w for w in (curves_not_comparable(r, out_dir) for r in group
-                                    if r.get("status") == "ok") if w), "")
+        why_not = variant_declared.focus.not_comparable
         for run_a in group:
             for run_b in group:
                 if run_a["engine"] == run_b["engine"]:

@@ -13,7 +13,7 @@ Definitions:
   rate dδ/dt = −(v₁ − v₂)·n̂;
 * normal force: wall, F·n of the sphere; pair, (F₁ − F₂)·n̂ / 2 (the mean of the two spheres'
   contact forces along the line of centres; repulsive positive). Forces in the table are contact
-  and bond forces only (DESIGN.md), so this is the contact force while the spheres touch;
+  and bond forces only (docs/contracts.md), so this is the contact force while the spheres touch;
 * a zero crossing of a sampled series y is the linear interpolation between the two rows that
   bracket the sign change: rising where y_i ≤ 0 < y_{i+1}, falling where y_i > 0 ≥ y_{i+1};
 * a contact is the interval from a rising to the next falling crossing of the overlap; a series

@@ -2,7 +2,7 @@
 
 For each (case, variant) the runs of all engines are paired; for each ordered pair (engine A,
 reference engine B) and each scalar observable one Check row is produced, shaped exactly like the
-DESIGN.md Check rows, with ``reference_kind = "engine:<B>"``::
+docs/contracts.md Check rows, with ``reference_kind = "engine:<B>"``::
 
     abs_error = |a - b|,   rel_error = |a - b| / |b|
 

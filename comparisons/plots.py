@@ -18,13 +18,19 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure as MplFigure
 
-from . import theory_curves as th
-from .curves import Geometry, overlap_series, scenario_geometry
+from own_solver.loads import piecewise_linear
 
-ENGINE_STYLE = {"own": ("black", "-"), "liggghts": ("tab:blue", "--"),
-                "yade": ("tab:orange", "-."), "lammps": ("tab:green", ":")}
+from .curves import Geometry, focus_geometry, overlap_series
+from .declarations import Curve, Focus, SweepDeclaration, VariantDeclaration
+
 _CYCLE = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
-THEORY_STYLE = {"color": "tab:red", "lw": 2.2, "alpha": 0.45}
+#: How declared curves are drawn, by their style (comparisons.declarations.STYLES).
+CURVE_STYLE = {"theory": {"color": "tab:red", "lw": 2.2, "alpha": 0.45},
+               "identity": {"color": "grey", "lw": 1.0},
+               "alternative": {"color": "tab:purple", "lw": 1.0, "ls": "--"}}
+THEORY_STYLE = CURVE_STYLE["theory"]
+#: Display units of the figures' axes: SI value × factor.
+MICRO, MILLI = 1e6, 1e3
 
 
 @dataclass
@@ -49,9 +55,28 @@ class Figure:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def style(engine: str, index: int = 0) -> dict[str, Any]:
-    color, ls = ENGINE_STYLE.get(engine, (_CYCLE[index % len(_CYCLE)], "-"))
+def engine_styles(summary: Mapping[str, Any]) -> dict[str, tuple[str, str]]:
+    """engine -> (colour, line style), as each adapter declares it (summary ``engines``)."""
+    return {e["name"]: (e["style"]["color"], e["style"]["linestyle"])
+            for e in summary.get("engines") or () if e.get("style")}
+
+
+def style(engine: str, index: int = 0,
+          styles: Mapping[str, tuple[str, str]] | None = None) -> dict[str, Any]:
+    color, ls = (styles or {}).get(engine, (_CYCLE[index % len(_CYCLE)], "-"))
     return {"color": color, "ls": ls, "lw": 1.4, "label": engine}
+
+
+def draw_curves(ax, curves: Sequence[Curve], x_scale: float = 1.0, y_scale: float = 1.0
+                ) -> list[str]:
+    """Draw declared curves; returns their captions."""
+    captions = []
+    for c in curves:
+        ax.plot(np.asarray(c.x) * x_scale, np.asarray(c.y) * y_scale, label=c.label,
+                **CURVE_STYLE.get(c.style, THEORY_STYLE))
+        if c.caption:
+            captions.append(c.caption)
+    return captions
 
 
 def to_uri(fig: MplFigure, dpi: int = 90) -> str:
@@ -77,10 +102,12 @@ class Contact:
     geom: Geometry
 
 
-def _contact(er: EngineRun) -> Contact | None:
+def _contact(er: EngineRun, focus: Focus) -> Contact | None:
     if er.particles is None or er.scenario is None:
         return None
-    geom = scenario_geometry(er.scenario)
+    geom = focus_geometry(er.scenario, focus)
+    if geom is None:
+        return None
     s = er.particles[er.particles["id"] == geom.sphere["id"]].sort_values("t_s")
     if len(s) == 0:
         return None
@@ -106,110 +133,52 @@ def _first_contact_window(c: Contact) -> tuple[float, float] | None:
     return t0 - pad, t1 + pad
 
 
-def _v_impact(scenario: Mapping[str, Any], geom: Geometry) -> tuple[float, float] | None:
-    """(time of first touch, normal approach speed then) from the initial state, or None."""
-    s = geom.sphere
-    x0, v0 = np.asarray(s["position_m"], float), np.asarray(s["velocity_m_s"], float)
-    r = float(s["radius_m"])
-    g = np.asarray(scenario.get("gravity_m_s2") or (0, 0, 0), float)
-    n = geom.force_dir
-    if geom.wall is not None:
-        gap = float((x0 - np.asarray(geom.wall["point_m"], float)) @ n) - r
-        vn, gn = float(v0 @ n), float(g @ n)
-    elif geom.partner is not None:
-        p = geom.partner
-        gap = float(np.linalg.norm(x0 - np.asarray(p["position_m"], float))) - r - float(
-            p["radius_m"])
-        vn = float((v0 - np.asarray(p["velocity_m_s"], float)) @ n)
-        gn = 0.0 if not p.get("fixed") else float(g @ n)
-    else:
-        return None
-    if gap < 0:
-        return None
-    if gn == 0.0:
-        if vn >= 0:
-            return None
-        t = gap / -vn
-    else:  # gap + vn t + gn t^2 / 2 = 0, first positive root
-        disc = vn * vn - 2.0 * gn * gap
-        if disc < 0:
-            return None
-        roots = [(-vn - math.sqrt(disc)) / gn, (-vn + math.sqrt(disc)) / gn]
-        pos = [t for t in roots if t >= 0]
-        if not pos:
-            return None
-        t = min(pos)
-    v_imp = -(vn + gn * t)
-    return (t, v_imp) if v_imp > 0 else None
-
-
-def variant_figures(key: str, runs: Sequence[EngineRun], theory_refs: Mapping[str, float],
-                    params: Mapping[str, Any] | None = None) -> list[Figure]:
-    """Force–overlap, force–time, velocity–time, load–deflection and energy of one variant."""
+def variant_figures(key: str, runs: Sequence[EngineRun], declared: VariantDeclaration | None,
+                    styles: Mapping[str, tuple[str, str]] | None = None) -> list[Figure]:
+    """Force–overlap, force–time, velocity–time, load–deflection and energy of one variant:
+    the engines' curves of the declared focus under the declared theory curves."""
     figs: list[Figure] = []
-    contacts = [(er, _contact(er)) for er in runs]
+    curves: dict[str, list[Curve]] = {}
+    for c in declared.curves if declared else ():
+        curves.setdefault(c.figure, []).append(c)
+    focus = declared.focus if declared else None
+    contacts = [(er, _contact(er, focus)) for er in runs] if focus is not None else []
     contacts = [(er, c) for er, c in contacts if c is not None]
-    if not contacts:
-        return figs
-    scenario = contacts[0][0].scenario
-    geom = contacts[0][1].geom
-    consts = th.contact_constants(scenario, geom.sphere, geom.wall, geom.partner)
-    window = next((w for _, c in contacts if (w := _first_contact_window(c))), None)
-    elastic = (scenario["contact"].get("normal_model") == "hertz"
-               and float(scenario["contact"].get("restitution", 1.0)) == 1.0)
-    impact = _v_impact(scenario, geom) if window else None
-    hertz_t = None
-    if elastic and impact and consts:
-        hertz_t = th.hertz_impact_curve(consts, impact[1])
-
-    # force–overlap
-    if consts and any(c.delta is not None and np.any(c.delta > 0) for _, c in contacts):
-        fig, ax = new_figure()
-        dmax = 0.0
-        for i, (er, c) in enumerate(contacts):
-            if c.delta is None:
-                continue
-            sel = _in_window(c.t, window) & (c.delta > 0)
-            ax.plot(c.delta[sel] * 1e6, c.fn[sel], **style(er.engine, i))
-            dmax = max(dmax, float(np.max(c.delta[sel], initial=0.0)))
-        d = np.linspace(0.0, dmax * 1.05, 200)
-        f, formula = th.normal_force(scenario, consts, d)
-        ax.plot(d * 1e6, f, label="theory (elastic)", **THEORY_STYLE)
-        ax.set(xlabel="overlap δ [µm]", ylabel="normal force [N]", title="force–overlap")
-        ax.legend(fontsize=8)
-        figs.append(Figure(f"{key}-force-overlap", "Force–overlap",
-                           f"First contact of sphere {geom.sphere['id']}; theory: {formula}.",
-                           to_uri(fig)))
-
-    for kind, ylabel in (("force", "normal force [N]"), ("velocity", "velocity [m/s]")):
-        fig, ax = new_figure()
-        for i, (er, c) in enumerate(contacts):
-            sel = _in_window(c.t, window)
-            y = c.fn if kind == "force" else c.v
-            ax.plot(c.t[sel] * 1e3, y[sel], **style(er.engine, i))
-        caption = (f"Sphere {geom.sphere['id']}, along "
-                   f"{_dir_text(geom.force_dir if kind == 'force' else geom.velocity_dir)}"
-                   + (", first contact" if window else ", whole run"))
-        if kind == "force" and hertz_t is not None:
-            t, _, f = hertz_t
-            ax.plot((t + impact[0]) * 1e3, f, label="Hertz (undamped ODE)", **THEORY_STYLE)
-            caption += "; theory: undamped Hertz impact from the first touch"
-        if kind == "velocity" and "acceleration_m_s2" in theory_refs and not window:
-            t_all = contacts[0][1].t
-            a = theory_refs["acceleration_m_s2"]
-            v0 = float(contacts[0][1].v[0])
-            ax.plot(t_all * 1e3, v0 + a * t_all, label=f"theory a = {a:.5g} m/s²",
-                    **THEORY_STYLE)
-            caption += f"; theory: v = v₀ + a t with a = {a:.6g} m/s²"
-        ax.set(xlabel="time [ms]", ylabel=ylabel, title=f"{kind}–time")
-        ax.legend(fontsize=8)
-        figs.append(Figure(f"{key}-{kind}-time", f"{kind.capitalize()}–time", caption,
-                           to_uri(fig)))
-
-    ld = _load_deflection(key, runs, theory_refs, params or {})
+    if contacts:
+        geom = contacts[0][1].geom
+        window = next((w for _, c in contacts if (w := _first_contact_window(c))), None)
+        if any(c.delta is not None and np.any(c.delta > 0) for _, c in contacts):
+            fig, ax = new_figure()
+            for i, (er, c) in enumerate(contacts):
+                if c.delta is None:
+                    continue
+                sel = _in_window(c.t, window) & (c.delta > 0)
+                ax.plot(c.delta[sel] * MICRO, c.fn[sel], **style(er.engine, i, styles))
+            captions = draw_curves(ax, curves.get("force-overlap", ()), MICRO)
+            ax.set(xlabel="overlap δ [µm]", ylabel="normal force [N]", title="force–overlap")
+            ax.legend(fontsize=8)
+            figs.append(Figure(f"{key}-force-overlap", "Force–overlap",
+                               f"First contact of sphere {geom.sphere['id']}"
+                               + "".join(f"; {c}" for c in captions) + ".", to_uri(fig)))
+        for kind, ylabel in (("force", "normal force [N]"), ("velocity", "velocity [m/s]")):
+            fig, ax = new_figure()
+            for i, (er, c) in enumerate(contacts):
+                sel = _in_window(c.t, window)
+                y = c.fn if kind == "force" else c.v
+                ax.plot(c.t[sel] * MILLI, y[sel], **style(er.engine, i, styles))
+            caption = (f"Sphere {geom.sphere['id']}, along "
+                       f"{_dir_text(geom.force_dir if kind == 'force' else geom.velocity_dir)}"
+                       + (", first contact" if window else ", whole run"))
+            for text in draw_curves(ax, curves.get(f"{kind}-time", ()), MILLI):
+                caption += f"; {text}"
+            ax.set(xlabel="time [ms]", ylabel=ylabel, title=f"{kind}–time")
+            ax.legend(fontsize=8)
+            figs.append(Figure(f"{key}-{kind}-time", f"{kind.capitalize()}–time", caption,
+                               to_uri(fig)))
+    ld = _load_deflection(key, runs, curves.get("load-deflection", ()), styles)
     if ld:
         figs.append(ld)
-    en = _energy(key, runs)
+    en = _energy(key, runs, styles)
     if en:
         figs.append(en)
     return figs
@@ -229,23 +198,15 @@ def _dir_text(v: np.ndarray) -> str:
 
 
 def _load_magnitude(load: Mapping[str, Any], t: np.ndarray) -> np.ndarray:
-    """Load.magnitude_N (scenario.py): piecewise linear, last segment extended."""
-    times = np.asarray(load["times_s"], float)
-    forces = np.asarray(load["forces_N"], float)
-    if len(times) == 1:
-        return np.full_like(t, forces[0])
-    out = np.interp(t, times, forces)
-    slope = (forces[-1] - forces[-2]) / (times[-1] - times[-2])
-    late = t > times[-1]
-    out[late] = forces[-1] + slope * (t[late] - times[-1])
-    return out
+    """The applied force at the sample times (own_solver.loads.piecewise_linear)."""
+    times, forces = tuple(load["times_s"]), tuple(load["forces_N"])
+    return np.array([piecewise_linear(times, forces, len(times), float(x)) for x in t])
 
 
-def _load_deflection(key: str, runs: Sequence[EngineRun], theory_refs: Mapping[str, float],
-                     params: Mapping[str, Any]) -> Figure | None:
+def _load_deflection(key: str, runs: Sequence[EngineRun], curves: Sequence[Curve],
+                     styles: Mapping[str, tuple[str, str]] | None) -> Figure | None:
     fig, ax = new_figure()
     drawn = False
-    p_max = 0.0
     for i, er in enumerate(runs):
         if er.particles is None or er.scenario is None or not er.scenario.get("loads"):
             continue
@@ -263,19 +224,13 @@ def _load_deflection(key: str, runs: Sequence[EngineRun], theory_refs: Mapping[s
             broken = er.bonds[~er.bonds["intact"].astype(bool)]
             if len(broken):
                 end = int(np.searchsorted(t, float(broken["t_s"].min()), side="right"))
-        ax.plot(defl[:end] * 1e3, p[:end], **style(er.engine, i))
-        p_max = max(p_max, float(np.max(np.abs(p[:end]), initial=0.0)))
+        ax.plot(defl[:end] * MILLI, p[:end], **style(er.engine, i, styles))
         drawn = True
     if not drawn:
         return None
     caption = "Applied tip force against tip displacement along the load, up to the first break."
-    ref = theory_refs.get("tip_deflection_m")
-    tip = _num(params.get("tip_load_N"))
-    if ref is not None and tip:
-        pp = np.linspace(0.0, p_max, 50)
-        ax.plot(pp * ref / tip * 1e3, pp, label="theory (static, linear)", **THEORY_STYLE)
-        caption += f" Theory: δ = P·{ref / tip:.4g} m/N (exact discrete chain, {ref:.4g} m at " \
-                   f"{tip:.4g} N)."
+    for text in draw_curves(ax, curves, MILLI):
+        caption += f" {text[0].upper()}{text[1:]}."
     ax.set(xlabel="tip displacement [mm]", ylabel="applied force [N]", title="load–deflection")
     ax.legend(fontsize=8)
     return Figure(f"{key}-load-deflection", "Load–deflection", caption, to_uri(fig))
@@ -284,7 +239,8 @@ def _load_deflection(key: str, runs: Sequence[EngineRun], theory_refs: Mapping[s
 ENERGY_TERMS = ("kinetic_J", "rotational_J", "potential_J", "elastic_J", "dissipated_J")
 
 
-def _energy(key: str, runs: Sequence[EngineRun]) -> Figure | None:
+def _energy(key: str, runs: Sequence[EngineRun],
+            styles: Mapping[str, tuple[str, str]] | None = None) -> Figure | None:
     fig, ax = new_figure()
     drawn = False
     for i, er in enumerate(runs):
@@ -296,8 +252,8 @@ def _energy(key: str, runs: Sequence[EngineRun]) -> Figure | None:
         if not cols:
             continue
         total = e[cols].to_numpy(float).sum(axis=1)
-        st = style(er.engine, i)
-        ax.plot(e["t_s"] * 1e3, total, **st)
+        st = style(er.engine, i, styles)
+        ax.plot(e["t_s"] * MILLI, total, **st)
         if "kinetic_J" in cols:
             ax.plot(e["t_s"] * 1e3, e["kinetic_J"], color=st["color"], ls=st["ls"], lw=0.8,
                     alpha=0.5, label=f"{er.engine} kinetic")
@@ -313,10 +269,6 @@ def _energy(key: str, runs: Sequence[EngineRun]) -> Figure | None:
 
 
 # --- sweeps --------------------------------------------------------------------------------
-SWEEP_LABELS = {("restitution_drop", "restitution", "restitution_measured"):
-                ("e_in (requested restitution)", "e_out (measured)")}
-
-
 def _num(v: Any) -> float | None:
     if isinstance(v, bool):
         return None
@@ -330,9 +282,11 @@ def _num(v: Any) -> float | None:
 def sweep_figure(key: str, case: str, param: str, observable: str,
                  points: Sequence[tuple[Any, str, float | None]],
                  theory: Sequence[tuple[Any, float | None]],
-                 fixed: Mapping[str, Any]) -> Figure | None:
+                 declared: SweepDeclaration | None,
+                 styles: Mapping[str, tuple[str, str]] | None = None) -> Figure | None:
     """One observable across a sweep: ``points`` = (param value, engine, observable value),
-    ``theory`` = (param value, reference) from the theory checks, ``fixed`` the other params."""
+    ``theory`` = (param value, reference) from the theory checks, ``declared`` the case's axis
+    labels and curves across the sweep."""
     xs = [_num(x) for x, _, _ in points]
     numeric = all(x is not None for x in xs)
     cats = sorted({str(x) for x, _, _ in points}) if not numeric else []
@@ -345,42 +299,19 @@ def sweep_figure(key: str, case: str, param: str, observable: str,
     for i, eng in enumerate(engines):
         pts = sorted((xpos(x), y) for x, e, y in points if e == eng and y is not None)
         if pts:
-            st = style(eng, i)
+            st = style(eng, i, styles)
             ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=4, **st)
     tpts = sorted((xpos(x), y) for x, y in theory if y is not None)
     caption = f"{observable} against {param}"
     if tpts:
         ax.plot([p[0] for p in tpts], [p[1] for p in tpts], marker="s", ms=7, ls="none",
                 mfc="none", color="tab:red", label="theory (per variant)")
-    if numeric and xs:
-        lo, hi = min(xs), max(xs)
-        grid = np.linspace(lo, hi, 200)
-        if (case == "restitution_drop" and param == "restitution"
-                and observable == "restitution_measured"):
-            ax.plot(grid, grid, color="grey", lw=1, label="identity e_out = e_in")
-            g2 = grid[grid > 0]
-            ax.plot(g2, th.clamped_standard_restitution(g2), color="tab:purple", lw=1,
-                    ls="--", label="clamped, standard law")
-            caption += ("; grey: identity (clamp-corrected or tension allowed), purple: the "
-                        "standard ln-e law with the force clamped at zero (0.5 → 0.5503)")
-        if case == "friction_slope" and observable == "acceleration_m_s2" and param in (
-                "friction", "slope_deg"):
-            g = _num(fixed.get("gravity_m_s2")) or 9.81
-            theta = _num(fixed.get("slope_deg"))
-            mu = _num(fixed.get("friction"))
-            if param == "friction" and theta is not None:
-                ys = [th.slope_acceleration(g, theta, m) for m in grid]
-            elif param == "slope_deg" and mu is not None:
-                ys = [th.slope_acceleration(g, t, mu) for t in grid]
-            else:
-                ys = None
-            if ys is not None:
-                ax.plot(grid, ys, label="5/7 g sinθ  |  g(sinθ − μ cosθ)", **THEORY_STYLE)
-                caption += ("; theory: 5/7 g sin θ while tan θ ≤ 3.5 μ (rolling), "
-                            "g(sin θ − μ cos θ) beyond (sliding)")
+    if numeric and declared is not None:
+        for text in draw_curves(ax, declared.curves):
+            caption += f"; {text}"
     if not numeric:
         ax.set_xticks(range(len(cats)), cats, rotation=20, fontsize=8)
-    xl, yl = SWEEP_LABELS.get((case, param, observable), (param, observable))
+    xl, yl = (declared.x_label, declared.y_label) if declared else (param, observable)
     ax.set(xlabel=xl, ylabel=yl, title=f"{case}: {observable} vs {param}")
     ax.legend(fontsize=8)
     return Figure(key, f"{observable} vs {param}", caption, to_uri(fig))

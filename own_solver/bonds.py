@@ -1,4 +1,5 @@
-"""Parallel bonds (Potyondy & Cundall 2004; lecture "Cohesion"; physics.md §5.1–5.2).
+"""Parallel bonds (Potyondy & Cundall 2004; lecture "Cohesion";
+docs/theory.md#potyondy-and-cundall-parallel-bond).
 
 A bond between spheres i and j is a short elastic beam of radius R̄ and length L_b (the initial
 centre distance) with section A = πR̄², I = πR̄⁴/4, J = πR̄⁴/2 and stiffnesses per unit area
@@ -14,7 +15,8 @@ with the relative motion taken at the bond midpoint: Δu_s is the tangent part o
 Δθ = (ω_j − ω_i) dt split into its normal (twist) and tangent (bending) parts. The increments
 are taken in the pair's mid-step frame (second order in dt for a turning bond) and carried into
 the current frame with the stored values. This is the model
-whose cantilever has the exact discrete deflection of physics.md §5.2. The stored shear force and
+whose cantilever has the exact discrete deflection of docs/theory.md#bonded-chain-as-a-cantilever.
+The stored shear force and
 bending moment are carried into the current frame each step (minimal rotation of the bond axis
 plus the pair's mean spin about it, :func:`own_solver.geometry.rotate_with_contact`), which keeps
 the bond correct for moderate rotations.
@@ -27,16 +29,30 @@ and the pair becomes an ordinary frictional contact (an intact bond excludes the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from .geometry import cross, dot, norm, rotate_with_contact, tangential_part
+from .elementwise import select
+from .geometry import (
+    add,
+    columns,
+    cross,
+    dot,
+    norm,
+    rotate_with_contact,
+    rows,
+    scale,
+    sphere_pair,
+    subtract,
+    tangential_part,
+)
 from .materials import shear_modulus
 
 
-@dataclass(frozen=True)
-class BondConstants:
-    """Per-bond constants, from :class:`own_solver.Bonds` and the initial positions."""
+class BondConstants(NamedTuple):
+    """Per-bond constants, from :class:`own_solver.Bonds` and the initial positions (arrays
+    over the bonds; the compiled path takes one bond's floats)."""
 
     i: np.ndarray
     j: np.ndarray
@@ -82,17 +98,28 @@ class BondForces:
 
 
 def section_properties(bond_radius):
-    """A = π R̄², I = π R̄⁴/4, J = π R̄⁴/2."""
+    """A = π R̄², I = π R̄⁴/4, J = π R̄⁴/2 of a bond of radius R̄ (a circular beam section)."""
     area = np.pi * bond_radius**2
     inertia = np.pi * bond_radius**4 / 4.0
     return area, inertia, 2.0 * inertia
 
 
+def bond_stiffnesses(youngs_modulus, poisson_ratio, bond_radius, length):
+    """(axial E A/L, shear G A/L, twisting G J/L, bending E I/L) of a bond of radius R̄ and
+    length L (N/m, N/m, N m/rad, N m/rad), G = E/(2(1+ν))."""
+    area, inertia, polar = section_properties(bond_radius)
+    shear = shear_modulus(youngs_modulus, poisson_ratio)
+    return (youngs_modulus * area / length, shear * area / length, shear * polar / length,
+            youngs_modulus * inertia / length)
+
+
 def bond_constants(bonds, position) -> BondConstants:
     """Section, stiffnesses and strengths; L_b = initial centre distance."""
-    length = norm(position[bonds.j] - position[bonds.i])
+    length = norm(columns(position[bonds.j] - position[bonds.i]))
     area, inertia, polar = section_properties(bonds.radius_m)
-    shear = shear_modulus(bonds.youngs_modulus_Pa, bonds.poisson_ratio)
+    axial, shear, twisting, bending = bond_stiffnesses(bonds.youngs_modulus_Pa,
+                                                       bonds.poisson_ratio, bonds.radius_m,
+                                                       length)
     return BondConstants(
         i=bonds.i,
         j=bonds.j,
@@ -101,10 +128,10 @@ def bond_constants(bonds, position) -> BondConstants:
         area_m2=area,
         inertia_m4=inertia,
         polar_m4=polar,
-        axial_stiffness_N_m=bonds.youngs_modulus_Pa * area / length,
-        shear_stiffness_N_m=shear * area / length,
-        twisting_stiffness_N_m=shear * polar / length,
-        bending_stiffness_N_m=bonds.youngs_modulus_Pa * inertia / length,
+        axial_stiffness_N_m=axial,
+        shear_stiffness_N_m=shear,
+        twisting_stiffness_N_m=twisting,
+        bending_stiffness_N_m=bending,
         tensile_strength_Pa=bonds.tensile_strength_Pa,
         shear_strength_Pa=bonds.shear_strength_Pa,
     )
@@ -116,121 +143,132 @@ def initial_bond_state(constants: BondConstants, position) -> BondState:
     separation = position[constants.j] - position[constants.i]
     return BondState(
         intact=np.ones(count, dtype=bool),
-        normal=separation / norm(separation)[:, None],
+        normal=separation / norm(columns(separation))[:, None],
         shear_force=np.zeros((count, 3)),
         twisting_moment=np.zeros(count),
         bending_moment=np.zeros((count, 3)),
     )
 
 
-def bond_stresses(
-    normal_force, shear_force, twisting_moment, bending_moment, constants: BondConstants, live
-):
-    """Peripheral stresses σ = F_n/A + |M_b| R̄/I (tension positive), τ = |F_s|/A + |M_t| R̄/J."""
-    radius = constants.radius_m[live]
-    sigma = (
-        normal_force / constants.area_m2[live]
-        + bending_moment * radius / constants.inertia_m4[live]
-    )
-    tau = (
-        shear_force / constants.area_m2[live]
-        + np.abs(twisting_moment) * radius / constants.polar_m4[live]
-    )
+def bond_stresses(normal_force, shear_force, twisting_moment, bending_moment, bond):
+    """Peripheral stresses σ = F_n/A + |M_b| R̄/I (tension positive), τ = |F_s|/A + |M_t| R̄/J
+    (``shear_force`` |F_s| and ``bending_moment`` |M_b| magnitudes)."""
+    sigma = normal_force / bond.area_m2 + bending_moment * bond.radius_m / bond.inertia_m4
+    tau = (shear_force / bond.area_m2
+           + np.abs(twisting_moment) * bond.radius_m / bond.polar_m4)
     return sigma, tau
 
 
-def bond_forces(constants: BondConstants, state: BondState, position, velocity, spin, dt):
-    """Advance every intact bond by one step and evaluate it; returns (BondState, BondForces).
+class BondResponse(NamedTuple):
+    breaks: object  # the bond fails at this step (then every load below is zero)
+    normal: tuple  # the bond axis now, from i to j
+    shear_force: tuple  # on j, stored
+    twisting_moment: object  # on j, stored
+    bending_moment: tuple  # on j, stored
+    normal_force: object  # tension positive
+    shear_magnitude: object
+    bending_magnitude: object
+    sigma: object  # before the failure test: the stresses that broke it
+    tau: object
+    elastic_energy: object  # stored before the failure test (lost if it breaks)
+    force_on_j: tuple  # −force_on_j acts on i
+    torque_on_i: tuple
+    torque_on_j: tuple
 
-    ``velocity`` and ``spin`` are the half-step values that moved the spheres over this step, so
-    the accumulated shear displacement equals the actual relative displacement.
-    """
-    count = constants.i.shape[0]
-    live = np.flatnonzero(state.intact)
-    i, j = constants.i[live], constants.j[live]
-    separation = position[j] - position[i]
-    distance = norm(separation)
-    normal = separation / distance[:, None]
 
+def bond_response(bond, separation, velocity_i, spin_i, velocity_j, spin_j, previous_normal,
+                  previous_shear, previous_twisting, previous_bending, dt) -> BondResponse:
+    """One step of one intact bond (elementwise: floats, or arrays over the bonds), the model of
+    the module docstring. ``separation`` x_j − x_i now; velocities and spins the half-step ones
+    that moved the spheres over this step, so the accumulated shear displacement equals the
+    actual relative displacement; ``previous_*`` the stored axis and loads."""
+    normal, distance, _ = sphere_pair(separation, 0.0, 0.0)
     # the increments belong to the middle of the step, where the half-step velocities are
     # exact: the pair's mid-step axis (the drift is linear, x(t − dt/2) = x − v dt/2); using the
     # end-of-step axis instead would make the work of a turning bond first-order wrong in dt
-    separation_mid = separation - 0.5 * dt * (velocity[j] - velocity[i])
-    distance_mid = norm(separation_mid)
-    normal_mid = separation_mid / distance_mid[:, None]
-    twist = 0.5 * dot(spin[i] + spin[j], normal_mid) * dt
-    shear = rotate_with_contact(state.shear_force[live], state.normal[live], normal, twist)
-    bending = rotate_with_contact(state.bending_moment[live], state.normal[live], normal, twist)
+    approach = subtract(velocity_j, velocity_i)
+    normal_mid, distance_mid, _ = sphere_pair(subtract(separation, scale(approach, 0.5 * dt)),
+                                              0.0, 0.0)
+    mean_spin = add(spin_i, spin_j)
+    twist = 0.5 * dot(mean_spin, normal_mid) * dt
+    shear = rotate_with_contact(previous_shear, previous_normal, normal, twist)
+    bending = rotate_with_contact(previous_bending, previous_normal, normal, twist)
 
-    relative_velocity = (
-        velocity[j]
-        - velocity[i]
-        - cross(0.5 * distance_mid[:, None] * (spin[i] + spin[j]), normal_mid)
-    )
-    rotation_increment = (spin[j] - spin[i]) * dt
+    relative_velocity = subtract(approach, cross(scale(mean_spin, 0.5 * distance_mid),
+                                                 normal_mid))
+    rotation_increment = scale(subtract(spin_j, spin_i), dt)
     twist_increment = dot(rotation_increment, normal_mid)
     # carried from the mid-step frame into the current one, like the stored values
     shear_increment = rotate_with_contact(
-        tangential_part(relative_velocity, normal_mid) * dt, normal_mid, normal, 0.5 * twist
-    )
+        scale(tangential_part(relative_velocity, normal_mid), dt), normal_mid, normal,
+        0.5 * twist)
     bending_increment = rotate_with_contact(
-        rotation_increment - twist_increment[:, None] * normal_mid, normal_mid, normal, 0.5 * twist
-    )
-    half = 0.5 * distance
+        tangential_part(rotation_increment, normal_mid), normal_mid, normal, 0.5 * twist)
 
-    shear = shear - constants.shear_stiffness_N_m[live, None] * shear_increment
-    twisting = (
-        state.twisting_moment[live] - constants.twisting_stiffness_N_m[live] * twist_increment
-    )
-    bending = bending - constants.bending_stiffness_N_m[live, None] * bending_increment
-    normal_force = constants.axial_stiffness_N_m[live] * (distance - constants.length_m[live])
+    shear = subtract(shear, scale(shear_increment, bond.shear_stiffness_N_m))
+    twisting = previous_twisting - bond.twisting_stiffness_N_m * twist_increment
+    bending = subtract(bending, scale(bending_increment, bond.bending_stiffness_N_m))
+    normal_force = bond.axial_stiffness_N_m * (distance - bond.length_m)
 
     shear_magnitude, bending_magnitude = norm(shear), norm(bending)
-    sigma, tau = bond_stresses(
-        normal_force, shear_magnitude, twisting, bending_magnitude, constants, live
-    )
-    breaks = (sigma >= constants.tensile_strength_Pa[live]) | (
-        tau >= constants.shear_strength_Pa[live]
-    )
+    sigma, tau = bond_stresses(normal_force, shear_magnitude, twisting, bending_magnitude, bond)
+    breaks = (sigma >= bond.tensile_strength_Pa) | (tau >= bond.shear_strength_Pa)
     energy = 0.5 * (
-        normal_force**2 / constants.axial_stiffness_N_m[live]
-        + shear_magnitude**2 / constants.shear_stiffness_N_m[live]
-        + twisting**2 / constants.twisting_stiffness_N_m[live]
-        + bending_magnitude**2 / constants.bending_stiffness_N_m[live]
+        normal_force**2 / bond.axial_stiffness_N_m
+        + shear_magnitude**2 / bond.shear_stiffness_N_m
+        + twisting**2 / bond.twisting_stiffness_N_m
+        + bending_magnitude**2 / bond.bending_stiffness_N_m
     )
-
-    keep = (~breaks).astype(np.float64)
-    shear, bending, twisting = shear * keep[:, None], bending * keep[:, None], twisting * keep
+    keep = select(breaks, 0.0, 1.0)
+    shear, bending, twisting = scale(shear, keep), scale(bending, keep), twisting * keep
     normal_force = normal_force * keep
-    force_on_j = -normal_force[:, None] * normal + shear
-    moment_on_j = twisting[:, None] * normal + bending
-    shear_torque = -cross(half[:, None] * normal, shear)
+    force_on_j = add(scale(normal, -normal_force), shear)
+    moment_on_j = add(scale(normal, twisting), bending)
+    shear_torque = scale(cross(scale(normal, 0.5 * distance), shear), -1.0)
+    return BondResponse(breaks, normal, shear, twisting, bending, normal_force,
+                        shear_magnitude * keep, bending_magnitude * keep, sigma * keep,
+                        tau * keep, energy, force_on_j, subtract(shear_torque, moment_on_j),
+                        add(shear_torque, moment_on_j))
 
-    def full(values, shape=()):
-        out = np.zeros((count,) + shape)
+
+def bond_forces(constants: BondConstants, state: BondState, position, velocity, spin, dt):
+    """Advance every intact bond by one step and evaluate it (:func:`bond_response` on the
+    columns of the intact bonds); returns (BondState, BondForces)."""
+    count = constants.i.shape[0]
+    live = np.flatnonzero(state.intact)
+    i, j = constants.i[live], constants.j[live]
+    bond = BondConstants(*(field[live] for field in constants))
+    r = bond_response(bond, columns(position[j] - position[i]), columns(velocity[i]),
+                      columns(spin[i]), columns(velocity[j]), columns(spin[j]),
+                      columns(state.normal[live]), columns(state.shear_force[live]),
+                      state.twisting_moment[live], columns(state.bending_moment[live]), dt)
+
+    def full(values):
+        values = rows(values) if isinstance(values, tuple) else values
+        out = np.zeros((count,) + values.shape[1:])
         out[live] = values
         return out
 
     intact = state.intact.copy()
-    intact[live] = ~breaks
+    intact[live] = ~r.breaks
     new_state = BondState(
         intact=intact,
-        normal=np.where(intact[:, None], full(normal, (3,)), state.normal),
-        shear_force=full(shear, (3,)),
-        twisting_moment=full(twisting),
-        bending_moment=full(bending, (3,)),
+        normal=np.where(intact[:, None], full(r.normal), state.normal),
+        shear_force=full(r.shear_force),
+        twisting_moment=full(r.twisting_moment),
+        bending_moment=full(r.bending_moment),
     )
     forces = BondForces(
-        force_on_j=full(force_on_j, (3,)),
-        torque_on_i=full(shear_torque - moment_on_j, (3,)),
-        torque_on_j=full(shear_torque + moment_on_j, (3,)),
-        normal_force_N=full(normal_force),
-        shear_force_N=full(shear_magnitude * keep),
-        twisting_moment_N_m=full(twisting),
-        bending_moment_N_m=full(bending_magnitude * keep),
-        sigma_Pa=full(sigma * keep),
-        tau_Pa=full(tau * keep),
-        elastic_energy_J=float((energy * keep).sum()),
-        breakage_loss_J=float(energy[breaks].sum()),
+        force_on_j=full(r.force_on_j),
+        torque_on_i=full(r.torque_on_i),
+        torque_on_j=full(r.torque_on_j),
+        normal_force_N=full(r.normal_force),
+        shear_force_N=full(r.shear_magnitude),
+        twisting_moment_N_m=full(r.twisting_moment),
+        bending_moment_N_m=full(r.bending_magnitude),
+        sigma_Pa=full(r.sigma),
+        tau_Pa=full(r.tau),
+        elastic_energy_J=float(np.sum(np.where(r.breaks, 0.0, r.elastic_energy))),
+        breakage_loss_J=float(np.sum(np.where(r.breaks, r.elastic_energy, 0.0))),
     )
     return new_state, forces

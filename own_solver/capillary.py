@@ -6,7 +6,8 @@ Force (attractive, along the line of centres) at surface gap S >= 0:
 
 with R* the effective radius (R/2 for equal spheres, R for a sphere on a plane). This is a
 generalisation of Willett's closed form F = 2π γ R cos θ/(1 + 2.1 S⁺ + 10 S⁺²),
-S⁺ = (S/2)√(R/V), for two equal spheres of radius R (physics.md §6), which it equals there. At
+S⁺ = (S/2)√(R/V), for two equal spheres of radius R (docs/theory.md#liquid-bridges), which it
+equals there. At
 contact it gives the small-volume limits 2π γ R cos θ (equal spheres) and 4π γ R cos θ
 (sphere–plate). While the bodies overlap the force stays at its S = 0 value.
 

@@ -4,7 +4,7 @@ Pure functions of scalars or arrays, importable without the rest of the solver (
 uses them, e.g. to tell an engine which e to give so that it rebounds with the e we mean).
 
 The linear spring–dashpot (LSD), m* ẍ + c ẋ + k x = 0, x(0) = 0, ẋ(0) = v₀, with
-ω₀ = √(k/m*) and damping ratio ζ = c/(2√(m* k)) (physics.md §2.1):
+ω₀ = √(k/m*) and damping ratio ζ = c/(2√(m* k)) (docs/theory.md#the-linear-spring-dashpot):
 
 * tension allowed (the contact ends when x returns to 0):
   e = exp(−π ζ/√(1−ζ²)),  ζ(e) = −ln e/√(π² + ln² e)          (Schwager & Pöschel 2007)
@@ -15,11 +15,13 @@ The linear spring–dashpot (LSD), m* ẍ + c ẋ + k x = 0, x(0) = 0, ẋ(0) = 
   Derivation: the force ∝ e^{−ζω₀t}[(1−2ζ²) sin ω_d t + 2ζ√(1−ζ²) cos ω_d t]/√(1−ζ²) vanishes at
   ω_d t = π − 2 arcsin ζ = 2 arccos ζ, where ẋ = −v₀ e^{−ζω₀t}; the overdamped branch is the
   analytic continuation (ζ = cosh u), checked against the roots λ± = ω₀(−ζ ± √(ζ²−1)). It gives
-  e = 0.5503 for the standard ζ(0.5) (physics.md §2.1 table) and e = e⁻² ≈ 0.1353 at ζ = 1: a
+  e = 0.5503 for the standard ζ(0.5) (docs/theory.md#the-linear-spring-dashpot table) and e = e⁻² ≈
+  0.1353 at ζ = 1: a
   clamped contact rebounds with e < 0.1353 only if it is overdamped.
 
 Hertz with the tangent-stiffness damping c_n = 2√(5/6) ζ √(m* S_n), S_n = 2E*√(R*δ), is *exactly*
-an LSD with damping ratio ζ in the phase plane (s = x^{5/4}; physics.md §2.2; Antypov & Elliott
+an LSD with damping ratio ζ in the phase plane (s = x^{5/4};
+docs/theory.md#hertz-with-the-tangent-stiffness-dashpot; Antypov & Elliott
 2011): its e is the same function of ζ, clamped or not, and independent of the impact speed. So
 one ζ serves both normal models.
 
@@ -44,7 +46,8 @@ _SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
 def zeta_from_restitution(restitution):
     """ζ(e) = −ln e / √(π² + ln² e): the LSD damping ratio that rebounds with e when the contact
-    may pull at its end (physics.md §2.1; lecture: c_n = −2 ln e √(m* k)/√(π² + ln² e))."""
+    may pull at its end (docs/theory.md#the-linear-spring-dashpot; lecture: c_n = −2 ln e √(m*
+    k)/√(π² + ln² e))."""
     log_e = np.log(np.asarray(restitution, dtype=np.float64))
     return -log_e / np.sqrt(np.pi**2 + log_e**2)
 
@@ -116,6 +119,18 @@ def zeta_clamp_corrected(restitution):
     )
 
 
+def damping_law_conflict(damping_law: str, tension_at_separation: bool) -> str:
+    """Why a damping law cannot be used with this normal-force rule, or '' when it can:
+    ``clamp_corrected`` is the inverse of the *clamped* restitution, so it needs a force clamped
+    at zero (tension_at_separation false). The one statement of the rule; every layer that
+    validates input (own_solver.model, the workbench's scenario and cases) asks it."""
+    if damping_law == "clamp_corrected" and tension_at_separation:
+        return ("damping_law=clamp_corrected corrects the damping for a normal force clamped at "
+                "zero, so it needs tension_at_separation=false; use damping_law=standard to let "
+                "the contact pull")
+    return ""
+
+
 def damping_ratio(restitution: float, damping_law: str) -> float:
     """ζ used by the contact law: ζ(e) for ``standard``, ζ*(e) for ``clamp_corrected``."""
     if damping_law == "standard":
@@ -127,8 +142,9 @@ def damping_ratio(restitution: float, damping_law: str) -> float:
 
 def standard_input_for_clamped_target(restitution):
     """The e to give an engine that clamps the force and uses the standard law ζ(e), so that it
-    rebounds with ``restitution``: e_in = e(ζ*(e_target)) with tension-allowed e(ζ) (physics.md
-    §2.2 table: 0.5 -> 0.4363). Raises ValueError for e_target < e⁻² (ζ* >= 1: no standard e
+    rebounds with ``restitution``: e_in = e(ζ*(e_target)) with tension-allowed e(ζ)
+    (docs/theory.md#hertz-with-the-tangent-stiffness-dashpot: 0.5 -> 0.4363). Raises ValueError for
+    e_target < e⁻² (ζ* >= 1: no standard e
     expresses an overdamped dashpot)."""
     zeta = zeta_clamp_corrected(restitution)
     if np.any(np.asarray(zeta) >= 1.0):
@@ -140,7 +156,8 @@ def standard_input_for_clamped_target(restitution):
     return restitution_from_zeta(zeta)
 
 
-# Thornton, Cummins & Cleary (2013), Powder Technol. 233:30-46, appendix B (physics.md §2.2)
+# Thornton, Cummins & Cleary (2013), Powder Technol. 233:30-46, appendix B
+# (docs/theory.md#hertz-with-the-tangent-stiffness-dashpot)
 _THORNTON_H = (
     -6.918798,
     -16.41105,
@@ -159,7 +176,8 @@ def thornton_gamma(restitution):
     """Thornton et al. (2013) fit of the clamped-Hertz damping, for reference:
     α(e) = e(h₁ + e(h₂ + … + e h₁₀)), γ(e) = √(1/(1 − (1+e)² exp α) − 1), used as
     c_n = 2γ√(m* S_n) (YADE's ``en=``). Since 2√(5/6) ζ*(e) is the exact value of 2γ, this
-    fit can be compared with √(5/6) ζ*(e): it is close but not exact (physics.md §2.2)."""
+    fit can be compared with √(5/6) ζ*(e): it is close but not exact
+    (docs/theory.md#hertz-with-the-tangent-stiffness-dashpot)."""
     e = np.asarray(restitution, dtype=np.float64)
     alpha = np.zeros_like(e)
     for h in reversed(_THORNTON_H):
@@ -175,7 +193,8 @@ def hooke_damping_coefficient(zeta, stiffness, effective_mass):
 def hertz_damping_coefficient(zeta, stiffness, effective_mass):
     """Hertz dashpot c = 2√(5/6) ζ √(m* S) (N s/m) with the tangent stiffness S (S_n = 2E*√(R*δ)
     for the normal, k_t = 8G*√(R*δ) for the tangential); LIGGGHTS ``hertz``, LAMMPS
-    ``coeff_restitution``, YADE ``betan`` (physics.md §2.2)."""
+    ``coeff_restitution``, YADE ``betan``
+    (docs/theory.md#hertz-with-the-tangent-stiffness-dashpot)."""
     return 2.0 * _SQRT_5_6 * zeta * np.sqrt(effective_mass * stiffness)
 
 

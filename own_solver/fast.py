@@ -1,16 +1,17 @@
 """The compiled fast path: the run loop's steps and the force evaluation as numba loops.
 
 This is the same physics as :func:`own_solver.interactions.evaluate` and the step loop of
-:func:`own_solver.solver.run` — which stay the readable reference, and whose functions
-(normal.py, tangential.py, rolling.py, geometry.py, integrator.py, loads.py) each line of
-``_fast_kernel.py`` mirrors, in the same order of operations where that is cheap — for scenarios
-without bonds and liquid bridges (:func:`covers`). The deliberate differences are each one
-rounding: accelerations are force × inverse mass (not force / mass), a small twist angle's
-cos/sin are Taylor polynomials, per-sphere forces are summed straight into one accumulator, and
-the ledger's power sums run serially (numpy sums pairwise). Tests hold the two to the same
-forces and torques to 1e-12 relative for the same state, and to the same trajectory (~1e-14
-after 300 steps of a dense frictional packing) and ledger over a run
-(tests/own_solver/test_fast.py). Runs of the compiled path are bit-identical from run to run.
+:func:`own_solver.solver.run` — which stay the readable reference — for every scenario without
+liquid bridges (:func:`covers`), bonds included. ``_fast_kernel.py`` compiles the law modules'
+own functions (contact.contact_response, bonds.bond_response, loads.piecewise_linear, ...) and
+mirrors the loops around them in the same order of operations where that is cheap. The
+deliberate differences are each one rounding: accelerations are force × inverse mass (not
+force / mass), a small twist angle's cos/sin are Taylor polynomials, per-sphere forces are
+summed straight into one accumulator, and the ledger's power sums run serially (numpy sums
+pairwise). Tests hold the two to the same forces and torques to 1e-12 relative for the same
+state, and to the same trajectory (~1e-14 after 300 steps of a dense frictional packing, and
+through the failure of a bonded chain) and ledger over a run (tests/own_solver/test_fast.py).
+Runs of the compiled path are bit-identical from run to run.
 
 Two entry points:
 
@@ -42,9 +43,11 @@ compiling. numba is imported lazily, only when this path runs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from .bonds import BondConstants, BondForces, BondState, initial_bond_state
 from .neighbours import NeighbourList
 from .system import System
 
@@ -60,8 +63,6 @@ def available() -> bool:
 
 def covers(system: System) -> str:
     """'' if the fast kernel covers the scenario, else the reason it does not."""
-    if system.bonds is not None:
-        return "bonds are evaluated by the numpy path only"
     if system.capillary is not None:
         return "liquid bridges are evaluated by the numpy path only"
     return ""
@@ -158,33 +159,113 @@ def build_neighbour_list(
     )
 
 
-def _law(system: System) -> np.ndarray:
-    """The contact law as the kernel's float array (_fast_kernel.LAW_* order)."""
-    return np.array(
-        [
-            float(system.normal_model == "hooke"),
-            float(system.normal_stiffness),
-            float(system.tangential_stiffness),
-            float(system.zeta),
-            float(system.friction),
-            float(system.rolling_friction),
-            float(bool(system.tension_at_separation)),
-            float(bool(system.tangential_damping)),
-        ]
-    )
+class Bodies(NamedTuple):
+    """The per-body arrays of the mixing rules (spheres 0..N−1, walls N..N+W−1) and the walls."""
+
+    radius: np.ndarray  # (N,)
+    inverse_radius: np.ndarray  # (N+W,)
+    inverse_mass: np.ndarray
+    true_inverse_mass: np.ndarray
+    normal_compliance: np.ndarray
+    shear_compliance: np.ndarray
+    wall_point: np.ndarray  # (W, 3)
+    wall_normal: np.ndarray
 
 
-def _bodies(system: System):
-    return (
+class Candidates(NamedTuple):
+    """The neighbour list as the kernel reads it: sphere pairs first, then sphere–wall pairs;
+    ``bond``: the bond of the candidate's pair, −1 for none."""
+
+    i: np.ndarray
+    partner: np.ndarray
+    pair_count: int
+    bond: np.ndarray
+
+
+class Motion(NamedTuple):
+    """The state the kernel advances in place, (N, 3) each."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    spin: np.ndarray
+    acc: np.ndarray
+    ang: np.ndarray
+
+
+class Inertia(NamedTuple):
+    """(N,) true and inertial (density-scaled) masses, moments of inertia, their inverses (0 for
+    fixed spheres) and the fixed flags."""
+
+    mass: np.ndarray
+    inertial_mass: np.ndarray
+    inertial_inertia: np.ndarray
+    inverse_mass: np.ndarray
+    inverse_inertia: np.ndarray
+    fixed: np.ndarray
+
+
+def _bodies(system: System) -> Bodies:
+    return Bodies(
         system.radius,
         system.body_inverse_radius,
         system.body_inverse_mass,
         system.body_true_inverse_mass,
         system.body_normal_compliance,
         system.body_shear_compliance,
-        system.wall_point,
-        system.wall_normal,
+        np.ascontiguousarray(system.wall_point, dtype=np.float64).reshape(-1, 3),
+        np.ascontiguousarray(system.wall_normal, dtype=np.float64).reshape(-1, 3),
     )
+
+
+def _candidates(neighbours: NeighbourList, system: System) -> Candidates:
+    """The list with each candidate's bond (its pair key among the bonds' keys)."""
+    bond = np.full(neighbours.key.size, -1, dtype=np.int64)
+    if system.bonds is not None and neighbours.pair_count:
+        order = np.argsort(system.bond_keys, kind="stable")
+        keys = system.bond_keys[order]
+        pairs = neighbours.key[:neighbours.pair_count]
+        at = np.minimum(np.searchsorted(keys, pairs), keys.size - 1)
+        hit = keys[at] == pairs
+        bond[:neighbours.pair_count][hit] = order[at[hit]]
+    return Candidates(neighbours.i, neighbours.partner, int(neighbours.pair_count), bond)
+
+
+class BondArrays(NamedTuple):
+    """What the bonds remember (own_solver.bonds.BondState as arrays the kernel updates) and
+    their table values at a report step (_fast_kernel.B_* columns)."""
+
+    intact: np.ndarray
+    normal: np.ndarray
+    shear_force: np.ndarray
+    twisting_moment: np.ndarray
+    bending_moment: np.ndarray
+
+
+def _bond_arrays(system: System, position) -> tuple:
+    """(constants, state arrays, table) of the system's bonds (empty ones without bonds)."""
+    if system.bonds is None:
+        empty = np.zeros(0)
+        constants = BondConstants(np.zeros(0, np.int64), np.zeros(0, np.int64),
+                                  *([empty] * (len(BondConstants._fields) - 2)))
+        state = BondArrays(np.zeros(0, bool), np.zeros((0, 3)), np.zeros((0, 3)), empty,
+                           np.zeros((0, 3)))
+        return constants, state, np.zeros((0, 6))
+    constants = BondConstants(*(np.ascontiguousarray(field) for field in system.bonds))
+    initial = initial_bond_state(system.bonds, position)
+    state = BondArrays(initial.intact.copy(), initial.normal.copy(),
+                       initial.shear_force.copy(), initial.twisting_moment.copy(),
+                       initial.bending_moment.copy())
+    return constants, state, np.zeros((constants.i.shape[0], 6))
+
+
+def _bond_views(state: BondArrays, table: np.ndarray):
+    """(BondState, BondForces) views of the kernel's arrays, as the recorder reads them."""
+    bond_state = BondState(state.intact.copy(), state.normal, state.shear_force,
+                           state.twisting_moment, state.bending_moment)
+    forces = BondForces(None, None, None, table[:, 0].copy(), table[:, 1].copy(),
+                        table[:, 2].copy(), table[:, 3].copy(), table[:, 4].copy(),
+                        table[:, 5].copy(), 0.0, 0.0)
+    return bond_state, forces
 
 
 # --------------------------------------------------------------------------------------------
@@ -217,7 +298,10 @@ class FastEvaluation:
     bond_forces = None
     revealed = 0.0
 
-    def __init__(self, force, torque, reported, history, candidates, elastic, dashpots, loss):
+    def __init__(self, force, torque, reported, history, candidates, elastic, dashpots, loss,
+                 bonds=None):
+        if bonds is not None:
+            self.bond_state, self.bond_forces = bonds
         self.force = force
         self.torque = torque
         self.reported_force = reported
@@ -253,13 +337,14 @@ class FastEvaluation:
         return np.zeros(self._live.size)
 
 
-def _elastic(sums):
+def _elastic(sums, bond=0.0):
+    """The elastic energies from the kernel's sums (S_NORMAL, S_TANGENTIAL, S_ROLLING first)."""
     return {
         "normal": float(sums[0]),
         "tangential": float(sums[1]),
         "rolling": float(sums[2]),
         "capillary": 0.0,
-        "bond": 0.0,
+        "bond": float(bond),
     }
 
 
@@ -291,28 +376,36 @@ def evaluate(
     dashpot = np.zeros((n, 12))
     candidates = _Candidates()
     candidates.fit(neighbours.key.size)
-    sums = np.zeros(8)
-    _kernels().contact_forces(
-        neighbours.i, neighbours.partner, np.int64(neighbours.pair_count),
-        np.ascontiguousarray(position, dtype=np.float64),
-        np.ascontiguousarray(velocity, dtype=np.float64),
-        np.ascontiguousarray(velocity, dtype=np.float64),
-        np.ascontiguousarray(spin, dtype=np.float64),
-        np.ascontiguousarray(spin, dtype=np.float64),
-        False, 0.0, float(dt), *_bodies(system), _law(system),
-        history.rows, history.touching, force, torque, dashpot,
-        True, candidates.gap, candidates.fn, candidates.ft, reported, sums,
-    )  # fmt: skip
+    k = _kernels()
+    sums = np.zeros(k.S_SIZE)
+    half = np.ascontiguousarray(velocity, dtype=np.float64)
+    half_spin = np.ascontiguousarray(spin, dtype=np.float64)
+    motion = Motion(np.ascontiguousarray(position, dtype=np.float64), half, half_spin,
+                    np.zeros_like(half), np.zeros_like(half_spin))
+    constants, state, table = _bond_arrays(system, motion.position)
+    if bond_state is not None:
+        state = BondArrays(bond_state.intact.copy(), bond_state.normal.copy(),
+                           bond_state.shear_force.copy(), bond_state.twisting_moment.copy(),
+                           bond_state.bending_moment.copy())
+    loads_on = (force, torque, dashpot, reported, sums)
+    k.contact_forces(_candidates(neighbours, system), _bodies(system), system.law, motion,
+                     False, float(dt), history.rows, history.touching, state.intact, loads_on,
+                     True, (candidates.gap, candidates.fn, candidates.ft))
+    if system.bonds is not None:
+        k.bond_forces(constants, state, motion, False, float(dt), loads_on, True, table)
     dashpots = {"contact_damping": (dashpot[:, 0:3], dashpot[:, 3:6]),
                 "friction": (dashpot[:, 6:9], dashpot[:, 9:12])}
     loss = {
-        "friction": float(sums[5]) + deleted_t,
-        "rolling": float(sums[6]) + deleted_r,
+        "friction": float(sums[k.S_FRICTION_LOSS]) + deleted_t,
+        "rolling": float(sums[k.S_ROLLING_LOSS]) + deleted_r,
         "capillary": 0.0,
-        "bond_breakage": 0.0,
+        "bond_breakage": float(sums[k.S_BREAKAGE] - sums[k.S_REVEALED]),
     }
-    return FastEvaluation(force, torque, reported, history, candidates, _elastic(sums), dashpots,
-                          loss)
+    bonds = _bond_views(state, table) if system.bonds is not None else None
+    evaluation = FastEvaluation(force, torque, reported, history, candidates,
+                                _elastic(sums, sums[k.S_BOND_ENERGY]), dashpots, loss, bonds)
+    evaluation.revealed = float(sums[k.S_REVEALED])
+    return evaluation
 
 
 # --------------------------------------------------------------------------------------------
@@ -341,31 +434,43 @@ class Driver:
         self.acc, self.ang = np.zeros((n, 3)), np.zeros((n, 3))
         self.force, self.torque, self.reported = (np.zeros((n, 3)) for _ in range(3))
         self.dashpot = np.zeros((n, 12))  # the dashpots' share of force and torque
-        self._body_views = _bodies(system)
+        self.bodies = _bodies(system)
         self.applied = np.zeros((n, 3))
         self.gravity = np.ascontiguousarray(system.gravity, dtype=np.float64)
-        self.fixed = np.ascontiguousarray(system.fixed, dtype=bool)
+        fixed = np.ascontiguousarray(system.fixed, dtype=bool)
         # zero for fixed spheres (kick_plain relies on it; kick tests ``fixed``)
-        self.inverse_mass = np.where(self.fixed, 0.0, 1.0 / system.inertial_mass)
-        self.inverse_inertia = np.where(self.fixed, 0.0, 1.0 / system.inertial_inertia)
-        self.law = _law(system)
-        self.sums, self.out, self.ledger = np.zeros(8), np.zeros(6), np.zeros(k.L_SIZE)
+        self.inertia = Inertia(system.mass, system.inertial_mass, system.inertial_inertia,
+                               np.where(fixed, 0.0, 1.0 / system.inertial_mass),
+                               np.where(fixed, 0.0, 1.0 / system.inertial_inertia), fixed)
+        self.motion = Motion(self.position, self.velocity, self.spin, self.acc, self.ang)
+        self.sums, self.out, self.ledger = np.zeros(k.S_SIZE), np.zeros(k.O_SIZE), np.zeros(
+            k.L_SIZE)
+        self.loads_on = (self.force, self.torque, self.dashpot, self.reported, self.sums)
+        self.global_damping = (float(system.local_damping), float(system.viscous_damping))
         self.skin_m, self.reach_m = float(skin_m), float(reach_m)
         self.rebuild_squared = (0.5 * self.skin_m) ** 2
         self.candidates = _Candidates()
+        self.bond_constants, self.bond_state, self.bond_table = _bond_arrays(system,
+                                                                             self.position)
         self.neighbours = self._build()
+        self.pairs = _candidates(self.neighbours, system)
         self.history = _empty_aligned(self.neighbours)
         self.candidates.fit(self.neighbours.key.size)
         self.drifted = False
         self.rebuilds = 0
         loads = system.loads
-        self._loads = (
+        self.applied_loads = (
             np.ascontiguousarray(loads.sphere, dtype=np.int64),
             np.ascontiguousarray(loads.direction, dtype=np.float64).reshape(-1, 3),
             np.ascontiguousarray(np.atleast_2d(loads.times_s), dtype=np.float64),
             np.ascontiguousarray(np.atleast_2d(loads.forces_N), dtype=np.float64),
             np.ascontiguousarray(loads.count, dtype=np.int64),
+            self.applied,
         )
+
+    @property
+    def _tables(self):
+        return (self.candidates.gap, self.candidates.fn, self.candidates.ft)
 
     def _build(self) -> NeighbourList:
         s = self.system
@@ -381,6 +486,7 @@ class Driver:
         self.ledger[self._k.L_PENDING_T] += lost_t
         self.ledger[self._k.L_PENDING_R] += lost_r
         self.neighbours = neighbours
+        self.pairs = _candidates(neighbours, self.system)
         self.candidates.fit(neighbours.key.size)
         self.rebuilds += 1
 
@@ -389,31 +495,29 @@ class Driver:
         the powers the ledger's first trapezoid starts from; loads numba's compiled code."""
         k, s, nb = self._k, self.system, self.neighbours
         if self.system.loads.sphere.size:
-            k.applied_forces(0.0, *self._loads, self.applied)
-        k.contact_forces(
-            nb.i, nb.partner, nb.pair_count, self.position, self.velocity, self.acc, self.spin,
-            self.ang, True, 0.0, 0.0, *self._body_views, self.law, self.history.rows,
-            self.history.touching, self.force, self.torque, self.dashpot, True,
-            self.candidates.gap, self.candidates.fn, self.candidates.ft, self.reported, self.sums,
-        )  # fmt: skip
+            k.applied_forces(0.0, self.applied_loads)
+        k.contact_forces(self.pairs, self.bodies, s.law, self.motion, True, 0.0,
+                         self.history.rows, self.history.touching, self.bond_state.intact,
+                         self.loads_on, True, self._tables)
+        if s.bonds is not None:
+            k.bond_forces(self.bond_constants, self.bond_state, self.motion, True, 0.0,
+                          self.loads_on, True, self.bond_table)
         force, torque, dashpot = self.force.copy(), self.torque.copy(), self.dashpot.copy()
-        k.kick(
-            0.0, 0.0, False, self.position, self.velocity, self.spin, self.acc, self.ang,
-            self.force, self.torque, self.dashpot, s.mass, self.gravity, self.applied,
-            bool(s.loads.sphere.size), s.inertial_mass, s.inertial_inertia, self.inverse_mass,
-            self.inverse_inertia, self.fixed,
-            float(s.local_damping), float(s.viscous_damping), nb.reference_position, self.out,
-        )  # fmt: skip
+        k.kick(0.0, False, self.motion, self.loads_on, self.inertia, self.gravity, self.applied,
+               bool(s.loads.sphere.size), self.global_damping, nb.reference_position, self.out)
         ledger = self.ledger
-        ledger[k.L_P_DAMPING], ledger[k.L_P_FRICTION] = self.out[4], self.out[5]
-        ledger[k.L_P_GLOBAL], ledger[k.L_P_EXTERNAL] = -self.out[0], self.out[1]
+        ledger[k.L_P_DAMPING], ledger[k.L_P_FRICTION] = self.out[k.O_DAMPING], self.out[
+            k.O_FRICTION]
+        ledger[k.L_P_GLOBAL], ledger[k.L_P_EXTERNAL] = -self.out[k.O_GLOBAL], self.out[
+            k.O_EXTERNAL]
         ledger[k.L_E_NORMAL : k.L_E_ROLLING + 1] = self.sums[0:3]
+        ledger[k.L_E_BOND] = self.sums[k.S_BOND_ENERGY] if s.bonds is not None else 0.0
         dashpots = {"contact_damping": (dashpot[:, 0:3], dashpot[:, 3:6]),
                     "friction": (dashpot[:, 6:9], dashpot[:, 9:12])}
         loss = {"friction": 0.0, "rolling": 0.0, "capillary": 0.0, "bond_breakage": 0.0}
         evaluation = FastEvaluation(
             force, torque, self.reported, self.history, self.candidates,
-            _elastic(self.sums), dashpots, loss,
+            self.elastic(), dashpots, loss, self._bonds(),
         )  # fmt: skip
         # load the remaining compiled functions now (nothing is advanced), not inside wall_s
         self.advance(1, 0, -1)
@@ -424,19 +528,14 @@ class Driver:
         """Steps first_step..last_step; returns (step, code) as _fast_kernel.advance. On
         REBUILD the positions of ``step`` are drifted: call :meth:`rebuild`, then advance again
         from ``step``."""
-        k, s, nb = self._k, self.system, self.neighbours
+        s, nb = self.system, self.neighbours
+        k = self._k
         step, code = k.advance(
-            first_step, last_step, report_step, self.drifted, self.dt,
-            self.rebuild_squared, nb.i, nb.partner, nb.pair_count, nb.reference_position,
-            self.position, self.velocity, self.spin, self.acc, self.ang, *self._body_views,
-            self.law,
-            s.inertial_mass, s.inertial_inertia, self.inverse_mass, self.inverse_inertia,
-            self.fixed, s.mass, self.gravity, *self._loads,
-            self.applied, float(s.local_damping), float(s.viscous_damping), self.history.rows,
-            self.history.touching, self.force, self.torque, self.dashpot, self.candidates.gap,
-            self.candidates.fn, self.candidates.ft, self.reported, self.sums, self.out,
-            self.ledger,
-        )  # fmt: skip
+            first_step, last_step, report_step, self.drifted, self.dt, self.rebuild_squared,
+            self.pairs, nb.reference_position, self.bodies, s.law, self.motion,
+            self.inertia, self.gravity, self.applied_loads, self.global_damping,
+            self.history.rows, self.history.touching, self.bond_constants, self.bond_state,
+            self.bond_table, self.loads_on, self._tables, self.out, self.ledger)
         self.drifted = code == k.REBUILD
         return int(step), int(code)
 
@@ -444,12 +543,17 @@ class Driver:
         """The contacts of the last step (its table values if it was the report step)."""
         return FastEvaluation(
             None, None, self.reported, self.history, self.candidates,
-            self.elastic(), None, None,
+            self.elastic(), None, None, self._bonds(),
         )  # fmt: skip
+
+    def _bonds(self):
+        if self.system.bonds is None:
+            return None
+        return _bond_views(self.bond_state, self.bond_table)
 
     def elastic(self) -> dict:
         k = self._k
-        return _elastic(self.ledger[k.L_E_NORMAL : k.L_E_ROLLING + 1])
+        return _elastic(self.ledger[k.L_E_NORMAL : k.L_E_ROLLING + 1], self.ledger[k.L_E_BOND])
 
     def dissipated(self) -> dict:
         k, ledger = self._k, self.ledger
@@ -458,7 +562,7 @@ class Driver:
             "friction": float(ledger[k.L_FRICTION]),
             "rolling": float(ledger[k.L_ROLLING]),
             "global_damping": float(ledger[k.L_GLOBAL]),
-            "bond_breakage": 0.0,
+            "bond_breakage": float(ledger[k.L_BREAKAGE]),
             "capillary": 0.0,
         }
 

@@ -1,4 +1,8 @@
-"""Vector helpers and contact geometry over (M, 3) arrays.
+"""Vectors and contact geometry, elementwise (:mod:`own_solver.elementwise`).
+
+A vector is a triple of components ``(x, y, z)``, each a float or an array with one entry per
+contact or bond: the numpy path passes columns of (M, 3) arrays (:func:`columns`), the compiled
+path floats. ``rows`` stacks a triple back into an (M, 3) array.
 
 Convention: the contact normal n points from sphere i to its partner p (sphere j or a wall).
 Overlap δ = R_i + R_j − |x_j − x_i| (sphere–sphere) or R_i − h (sphere–wall, h the centre's
@@ -10,43 +14,85 @@ from __future__ import annotations
 import numpy as np
 
 
+def columns(array):
+    """An (M, 3) array (or a 3-vector) as the triple of its columns."""
+    array = np.asarray(array)
+    return array[..., 0], array[..., 1], array[..., 2]
+
+
+def rows(vector):
+    """A triple of (M,) components as an (M, 3) array."""
+    return np.stack(np.broadcast_arrays(*vector), axis=-1)
+
+
 def dot(a, b):
-    """Row-wise a·b of (M, 3) arrays."""
-    return np.einsum("ij,ij->i", a, b)
+    """a·b."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def cross(a, b):
-    """Row-wise a × b of (M, 3) arrays (written out: np.cross is slow on small arrays)."""
-    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+    """a × b."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def subtract(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale(a, s):
+    """s a."""
+    return (a[0] * s, a[1] * s, a[2] * s)
 
 
 def norm(a):
-    """Row-wise |a|."""
+    """|a|."""
     return np.sqrt(dot(a, a))
 
 
-def tangential_part(vector, normal):
-    """v − (v·n) n, the component in the tangent plane of n."""
-    return vector - dot(vector, normal)[:, None] * normal
+def divide(a, s):
+    """a / s (componentwise division, not a product with 1/s: the rounding is the quotient's)."""
+    return (a[0] / s, a[1] / s, a[2] / s)
 
 
-def sphere_pair_geometry(position, radius, i, j):
-    """Normal n = (x_j − x_i)/d, centre distance d, gap d − R_i − R_j for pairs (i, j)."""
-    separation = position[j] - position[i]
+def sphere_pair(separation, radius_i, radius_p):
+    """(normal n = d/|d|, centre distance |d|, gap |d| − R_i − R_p) of two spheres whose centres
+    are d = x_p − x_i apart."""
     distance = norm(separation)
-    normal = separation / distance[:, None]
-    return normal, distance, distance - radius[i] - radius[j]
+    return divide(separation, distance), distance, distance - radius_i - radius_p
 
 
-def sphere_wall_geometry(position, radius, i, wall_point, wall_normal):
-    """For sphere i against a plane (point, unit normal towards the sphere): contact normal
-    n = −wall_normal (from the sphere into the wall), height h of the centre, gap h − R_i."""
-    height = dot(position[i] - wall_point, wall_normal)
-    return -wall_normal, height, height - radius[i]
+def sphere_wall(position, radius, wall_point, wall_normal):
+    """(normal n = −wall normal, from the sphere into the wall; height h of the centre above the
+    plane; gap h − R) of a sphere and a plane through ``wall_point`` whose unit normal points
+    towards the sphere."""
+    height = dot(subtract(position, wall_point), wall_normal)
+    return ((-wall_normal[0], -wall_normal[1], -wall_normal[2]), height, height - radius)
+
+
+def tangential_part(vector, normal):
+    """v − (v·n) n, the component in the tangent plane of the unit normal n."""
+    along = dot(vector, normal)
+    return (vector[0] - along * normal[0], vector[1] - along * normal[1],
+            vector[2] - along * normal[2])
+
+
+def contact_point_velocity(velocity_i, spin_i, velocity_p, spin_p, lever_i, lever_p, normal):
+    """Velocity of p's surface relative to i's at the contact point:
+    v_p − v_i − (ℓ_i ω_i + ℓ_p ω_p) × n (levers from the centres; a wall's is 0)."""
+    lever = add(scale(spin_i, lever_i), scale(spin_p, lever_p))
+    turn = cross(lever, normal)
+    return (velocity_p[0] - velocity_i[0] - turn[0], velocity_p[1] - velocity_i[1] - turn[1],
+            velocity_p[2] - velocity_i[2] - turn[2])
+
+
+def cos_sin(angle):
+    """(cos t, sin t). Compiled, small angles (|t| < 0.01, what a contact turns by in a step)
+    take Taylor polynomials that agree with libm to rounding (own_solver._fast_kernel)."""
+    return np.cos(angle), np.sin(angle)
 
 
 def rotate_with_contact(vector, previous_normal, normal, twist_angle):
@@ -62,15 +108,15 @@ def rotate_with_contact(vector, previous_normal, normal, twist_angle):
     """
     axis = cross(previous_normal, normal)
     cosine = dot(previous_normal, normal)
-    rotated = (
-        vector * cosine[:, None]
-        + cross(axis, vector)
-        + axis * (dot(axis, vector) / (1.0 + cosine))[:, None]
-    )
-    cos_t, sin_t = np.cos(twist_angle), np.sin(twist_angle)
-    twisted = (
-        rotated * cos_t[:, None]
-        + cross(normal, rotated) * sin_t[:, None]
-        + normal * (dot(normal, rotated) * (1.0 - cos_t))[:, None]
-    )
+    turned = cross(axis, vector)
+    along = dot(axis, vector) / (1.0 + cosine)
+    rotated = (vector[0] * cosine + turned[0] + axis[0] * along,
+               vector[1] * cosine + turned[1] + axis[1] * along,
+               vector[2] * cosine + turned[2] + axis[2] * along)
+    cos_t, sin_t = cos_sin(twist_angle)
+    swirl = cross(normal, rotated)
+    lift = dot(normal, rotated) * (1.0 - cos_t)
+    twisted = (rotated[0] * cos_t + swirl[0] * sin_t + normal[0] * lift,
+               rotated[1] * cos_t + swirl[1] * sin_t + normal[1] * lift,
+               rotated[2] * cos_t + swirl[2] * sin_t + normal[2] * lift)
     return tangential_part(twisted, normal)

@@ -30,6 +30,8 @@ import math
 
 import numpy as np
 
+from .elementwise import sign
+
 
 def stable_time_step(omega, zeta):
     """The largest stable dt of a mode ẍ + 2ζω ẋ + ω² x = 0 under velocity Verlet with the
@@ -69,9 +71,10 @@ def local_damping(unbalanced, velocity, alpha):
     2011 §3.9). It removes a fraction of the work of the unbalanced force without the frequency
     dependence of a dashpot: an oscillator loses √((1−α)/(1+α)) of its amplitude per half cycle.
     Componentwise, so it depends on the axes (not objective)."""
-    return -alpha * np.abs(unbalanced) * np.sign(velocity)
+    return -alpha * np.abs(unbalanced) * sign(velocity)
 
 
 def viscous_damping(velocity, inertial_mass, coefficient):
-    """F_d = −c m v (and −c I ω): a background viscous drag, c in 1/s."""
-    return -coefficient * inertial_mass[:, None] * velocity
+    """F_d = −c m v (and −c I ω): a background viscous drag, c in 1/s (elementwise: an (N, 3)
+    velocity takes an (N, 1) mass)."""
+    return -coefficient * inertial_mass * velocity

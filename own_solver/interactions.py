@@ -14,36 +14,16 @@ stability limit of that choice is :func:`own_solver.integrator.stable_time_step`
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from . import capillary as bridge_law
 from .bonds import BondForces, BondState, bond_forces
-from .damping import hertz_damping_coefficient, hooke_damping_coefficient
-from .geometry import (
-    cross,
-    dot,
-    norm,
-    rotate_with_contact,
-    sphere_pair_geometry,
-    sphere_wall_geometry,
-    tangential_part,
-)
+from .contact import ContactResponse, contact_loads, contact_response
+from .geometry import columns, norm, rows, sphere_pair, sphere_wall
 from .materials import effective_mass, effective_modulus, effective_radius
 from .neighbours import NeighbourList, match_keys
-from .normal import (
-    dashpot_onset_weight,
-    hertz_energy,
-    hertz_force,
-    hertz_tangent_stiffness,
-    hooke_energy,
-    hooke_force,
-    normal_contact_force,
-)
-from .rolling import rolling_moment_cap, rolling_stiffness
 from .system import System
-from .tangential import coulomb_spring, mindlin_stiffness, rescale_on_shrinking, spring_energy
 
 
 @dataclass(frozen=True)
@@ -99,7 +79,7 @@ class Evaluation:
     loss: dict  # J, lost in this step
     revealed: float  # J, elastic energy of contacts a breaking bond uncovered
     # the force at this instant as the tables report it: dashpots without the onset weight
-    # (k δ + c δ̇, as LIGGGHTS, LAMMPS and YADE report it; see normal_forces)
+    # (k δ + c δ̇, as LIGGGHTS, LAMMPS and YADE report it; see contact.contact_response)
     reported_force: np.ndarray | None = None  # (N, 3)
 
 
@@ -148,7 +128,7 @@ class Pairs:
     i: np.ndarray  # sphere
     partner: np.ndarray  # body: sphere < N, wall N + k
     key: np.ndarray
-    normal: np.ndarray  # from i to the partner
+    normal: np.ndarray  # (M, 3) from i to the partner
     gap: np.ndarray  # −overlap
     overlap: np.ndarray  # δ > 0 touching, else 0
     touching: np.ndarray
@@ -161,10 +141,10 @@ class Pairs:
     shear: np.ndarray  # G*
     lever_i: np.ndarray  # contact point from the centres
     lever_p: np.ndarray
-    relative: np.ndarray  # contact-point velocity of p relative to i (half step)
-    approach_rate: np.ndarray  # δ̇ = −v_rel·n
-    rolling_half: np.ndarray  # ω_i − ω_p (half step)
-    twist: np.ndarray  # the pair's mean spin about n over the step, ½(ω_i + ω_p)·n dt
+    velocity_i: np.ndarray  # (M, 3) half-step velocities and spins of i and the partner
+    spin_i: np.ndarray
+    velocity_p: np.ndarray  # (walls: 0)
+    spin_p: np.ndarray
 
 
 def _no_contacts(n: int, history: ContactHistory) -> Contacts:
@@ -200,20 +180,19 @@ def live_pairs(
     neighbours: NeighbourList,
     history: ContactHistory,
     bond_state: BondState | None,
-    dt: float,
 ) -> Pairs | None:
     """The candidates that interact now: touching (δ > 0), or joined by a liquid bridge (formed
     at touch, alive until the gap reaches the rupture distance), and not held by an intact bond.
     None if there are none. ``velocities`` = (v, ω) at the half step."""
     n = system.n_spheres
     m = neighbours.pair_count
-    pair_normal, _, pair_gap = sphere_pair_geometry(
-        position, system.radius, neighbours.i[:m], neighbours.partner[:m]
-    )
-    wall = neighbours.partner[m:] - n
-    wall_normal, _, wall_gap = sphere_wall_geometry(
-        position, system.radius, neighbours.i[m:], system.wall_point[wall], system.wall_normal[wall]
-    )
+    pi, pj = neighbours.i[:m], neighbours.partner[:m]
+    pair_normal, _, pair_gap = sphere_pair(
+        columns(position[pj] - position[pi]), system.radius[pi], system.radius[pj])
+    wi, wall = neighbours.i[m:], neighbours.partner[m:] - n
+    wall_normal, _, wall_gap = sphere_wall(
+        columns(position[wi]), system.radius[wi], columns(system.wall_point[wall]),
+        columns(system.wall_normal[wall]))
     gap_all = np.concatenate([pair_gap, wall_gap])
     previous, found_all = match_keys(history.key, neighbours.key)
     touching_all = gap_all < 0.0
@@ -236,7 +215,8 @@ def live_pairs(
         return None
 
     i, p = neighbours.i[sel], neighbours.partner[sel]
-    normal = np.concatenate([pair_normal, wall_normal])[sel]
+    normal = np.concatenate([rows(pair_normal).reshape(-1, 3),
+                             rows(wall_normal).reshape(-1, 3)])[sel]
     gap, touching = gap_all[sel], touching_all[sel]
     overlap = np.where(touching, -gap, 0.0)
     on_sphere = p < n
@@ -248,12 +228,6 @@ def live_pairs(
     )
     zeros = np.zeros((system.n_walls, 3))
     v_half, w_half = (np.concatenate([v, zeros]) for v in velocities)
-
-    def contact_point_velocity(v, w):
-        """Velocity of p's surface relative to i's at the contact point."""
-        return v[p] - v[i] - cross(lever_i[:, None] * w[i] + lever_p[:, None] * w[p], normal)
-
-    relative = contact_point_velocity(v_half, w_half)
     return Pairs(
         i=i,
         partner=p,
@@ -278,167 +252,40 @@ def live_pairs(
         shear=effective_modulus(system.body_shear_compliance[i], system.body_shear_compliance[p]),
         lever_i=lever_i,
         lever_p=lever_p,
-        relative=relative,
-        approach_rate=-dot(relative, normal),
-        rolling_half=w_half[i] - w_half[p],
-        twist=0.5 * dot(w_half[i] + w_half[p], normal) * dt,
+        velocity_i=v_half[i],
+        spin_i=w_half[i],
+        velocity_p=v_half[p],
+        spin_p=w_half[p],
     )
 
 
-class NormalForces(NamedTuple):
-    force: np.ndarray  # F_n, repulsive positive, 0 when not touching (integrated: onset-weighted)
-    elastic: np.ndarray  # its elastic part
-    energy: np.ndarray
-    onset: np.ndarray  # the dashpot weight, reused by the tangential dashpot
-    reported: np.ndarray  # F_n = F_el + c_n δ̇ at this instant (weight 1), for the tables
+def contact_law(system: System, pairs: Pairs, history: ContactHistory,
+                dt: float) -> ContactResponse:
+    """:func:`own_solver.contact.contact_response` of every live pair at once (the law on
+    columns), zero where the bodies do not touch (a bridge alone)."""
+    found = pairs.found
+    previous_normal = np.where(found[:, None], _rows(history.normal, pairs.index, found),
+                               pairs.normal)
+    # a bridged pair that does not touch (overlap <= 0) runs through the law too, its values
+    # discarded below: its 0/0 and inf·0 are expected, not worth a warning
+    with np.errstate(divide="ignore", invalid="ignore"):
+        response = contact_response(
+            system.law, dt, pairs.overlap, columns(pairs.normal), pairs.radius, pairs.mass,
+            pairs.modulus, pairs.shear, pairs.lever_i, pairs.lever_p, columns(pairs.velocity_i),
+            columns(pairs.spin_i), columns(pairs.velocity_p), columns(pairs.spin_p),
+            columns(previous_normal),
+            columns(_rows(history.tangential_force, pairs.index, found)),
+            _rows(history.tangential_stiffness, pairs.index, found),
+            columns(_rows(history.rolling_moment, pairs.index, found)))
+    touching = pairs.touching
 
+    def touching_only(value):
+        if isinstance(value, tuple):
+            return tuple(np.where(touching, np.broadcast_to(part, touching.shape), 0.0)
+                         for part in value)
+        return np.where(touching, np.broadcast_to(value, touching.shape), 0.0)
 
-def normal_forces(system: System, pairs: Pairs, dt: float) -> NormalForces:
-    """Hooke or Hertz spring plus dashpot c_n δ̇, clamped at >= 0 unless the contact may pull.
-
-    Two forces come out. ``force`` is what velocity Verlet integrates: its dashpot carries the
-    onset weight of :func:`own_solver.normal.dashpot_onset_weight` on the step next to a surface
-    crossing, so that the impulse of that step is exact. ``reported`` is the physical force at
-    this instant, F_el + c_n δ̇ (weight 1), the value the tables show (LIGGGHTS, LAMMPS and YADE
-    report that one; the weighted one is an impulse per dt, not a force at t)."""
-    overlap, touching, rate = pairs.overlap, pairs.touching, pairs.approach_rate
-    if system.normal_model == "hooke":
-        elastic = hooke_force(system.normal_stiffness, overlap)
-        energy = hooke_energy(system.normal_stiffness, overlap)
-        # the dashpot jumps at touch: the step next to a crossing is weighted (see the function)
-        onset = np.where(touching, dashpot_onset_weight(overlap, rate, dt, 0.0), 0.0)
-        c_n = hooke_damping_coefficient(system.zeta, system.normal_stiffness, pairs.mass)
-    else:
-        elastic = hertz_force(pairs.modulus, pairs.radius, overlap)
-        energy = hertz_energy(pairs.modulus, pairs.radius, overlap)
-        # c_n ∝ δ^{1/4} rises steeply at touch: the step next to a crossing is weighted
-        onset = np.where(touching, dashpot_onset_weight(overlap, rate, dt, 0.25), 0.0)
-        stiffness = hertz_tangent_stiffness(pairs.modulus, pairs.radius, overlap)
-        c_n = hertz_damping_coefficient(system.zeta, stiffness, pairs.mass)
-    dashpot = c_n * onset * rate
-    force = np.where(
-        touching, normal_contact_force(elastic, dashpot, system.tension_at_separation), 0.0
-    )
-    reported = np.where(
-        touching, normal_contact_force(elastic, c_n * rate, system.tension_at_separation), 0.0
-    )
-    return NormalForces(force, elastic, energy, onset, reported)
-
-
-def tangential_stiffness(system: System, pairs: Pairs):
-    """k_t: the given one, k_n for Hooke, or Mindlin 8G*√(R*δ) for Hertz (0 when not touching)."""
-    if not np.isnan(system.tangential_stiffness):
-        return np.where(pairs.touching, system.tangential_stiffness, 0.0)
-    if system.normal_model == "hooke":
-        return np.where(pairs.touching, system.normal_stiffness, 0.0)
-    return mindlin_stiffness(pairs.shear, pairs.radius, pairs.overlap)
-
-
-class SpringForces(NamedTuple):
-    force: np.ndarray  # on the partner (tangential) or on i (rolling)
-    spring: np.ndarray  # the spring's stored force or moment, for the history
-    energy: np.ndarray
-    sticking_dashpot: np.ndarray  # (M, 3) the dashpot's share of a sticking contact's force
-    sliding_dashpot: np.ndarray  # (M, 3) its share of a sliding one's (friction dissipates it)
-    loss: float  # slip, shrinking and deleted springs, this step
-    reported: np.ndarray  # the force at this instant, dashpot without onset weight (tables)
-
-
-def _carried(history_values, pairs: Pairs, history: ContactHistory):
-    """A stored spring carried from the previous contact frame into the current one."""
-    previous_normal = np.where(
-        pairs.found[:, None], _rows(history.normal, pairs.index, pairs.found), pairs.normal
-    )
-    return rotate_with_contact(
-        _rows(history_values, pairs.index, pairs.found), previous_normal, pairs.normal, pairs.twist
-    )
-
-
-def friction_forces(
-    system: System,
-    pairs: Pairs,
-    history: ContactHistory,
-    k_t,
-    onset,
-    pressing,
-    reported_pressing,
-    deleted,
-    dt: float,
-) -> SpringForces:
-    """Incremental tangential spring + dashpot under the Coulomb cap μ f_n (tangential.py).
-
-    ``reported`` is the same trial spring with the dashpot at weight 1 under the cap of the
-    reported normal force (see :func:`normal_forces`); it does not load the spring."""
-    previous_k_t = _rows(history.tangential_stiffness, pairs.index, pairs.found)
-    carried, rescale_loss = rescale_on_shrinking(
-        _carried(history.tangential_force, pairs, history), previous_k_t, k_t
-    )
-    tangential_velocity = tangential_part(pairs.relative, pairs.normal)
-    if system.tangential_damping:
-        law = (
-            hooke_damping_coefficient
-            if system.normal_model == "hooke"
-            else hertz_damping_coefficient
-        )
-        unweighted = -law(system.zeta, k_t, pairs.mass)[:, None] * tangential_velocity
-    else:
-        unweighted = np.zeros_like(tangential_velocity)
-    dashpot = onset[:, None] * unweighted
-    increment = tangential_velocity * dt
-    force, spring, dashpot, slipping, slip_loss = coulomb_spring(
-        carried, k_t, increment, dashpot, system.friction * pressing
-    )
-    reported, _, _, _, _ = coulomb_spring(
-        carried, k_t, increment, unweighted, system.friction * reported_pressing
-    )
-    keep = pairs.touching[:, None]
-    force, spring = np.where(keep, force, 0.0), np.where(keep, spring, 0.0)
-    reported = np.where(keep, reported, 0.0)
-    # what the dashpot's share of a sliding contact's force dissipates is friction, not damping
-    dashpot = np.where(keep, dashpot, 0.0)
-    loss = np.where(pairs.touching, slip_loss + rescale_loss, 0.0).sum()
-    return SpringForces(
-        force,
-        spring,
-        np.where(pairs.touching, spring_energy(spring, k_t), 0.0),
-        np.where(slipping[:, None], 0.0, dashpot),
-        np.where(slipping[:, None], dashpot, 0.0),
-        float(loss + history.tangential_energy[deleted].sum()),
-        reported,
-    )
-
-
-def rolling_moments(
-    system: System, pairs: Pairs, history: ContactHistory, k_t, pressing, deleted, dt: float
-) -> SpringForces:
-    """EPSD rolling spring k_r = k_t R*² under the cap μ_r R* f_n (rolling.py)."""
-    k_r = rolling_stiffness(k_t, pairs.radius)
-    previous_k_r = rolling_stiffness(
-        _rows(history.tangential_stiffness, pairs.index, pairs.found), pairs.radius
-    )
-    carried, rescale_loss = rescale_on_shrinking(
-        _carried(history.rolling_moment, pairs, history), previous_k_r, k_r
-    )
-    increment = tangential_part(pairs.rolling_half, pairs.normal) * dt
-    moment, _, _, _, slip_loss = coulomb_spring(
-        carried,
-        k_r,
-        increment,
-        np.zeros_like(carried),
-        rolling_moment_cap(system.rolling_friction, pairs.radius, pressing),
-    )
-    moment = np.where(pairs.touching[:, None], moment, 0.0)
-    zero = np.zeros((pairs.i.size, 3))
-    loss = np.where(pairs.touching, slip_loss + rescale_loss, 0.0).sum()
-    return SpringForces(
-        moment,
-        moment,
-        np.where(pairs.touching, spring_energy(moment, k_r), 0.0),
-        zero,
-        zero,
-        float(loss + history.rolling_energy[deleted].sum()),
-        moment,
-    )
+    return ContactResponse(*(touching_only(value) for value in response))
 
 
 def bridge_forces(system: System, pairs: Pairs, history: ContactHistory):
@@ -464,43 +311,15 @@ def contact_forces(
 ) -> Contacts:
     """Every touching or bridged pair: normal, tangential, rolling and capillary forces."""
     n = system.n_spheres
-    pairs = live_pairs(system, position, velocities, neighbours, history, bond_state, dt)
+    pairs = live_pairs(system, position, velocities, neighbours, history, bond_state)
     if pairs is None:
         return _no_contacts(n, history)
     count = pairs.i.size
-    normal = normal_forces(system, pairs, dt)
-    pressing = np.maximum(normal.force, 0.0)
-
-    none = SpringForces(
-        np.zeros((count, 3)),
-        np.zeros((count, 3)),
-        np.zeros(count),
-        np.zeros((count, 3)),
-        np.zeros((count, 3)),
-        0.0,
-        np.zeros((count, 3)),
-    )
-    friction, rolling = none, none
-    k_t = np.zeros(count)
+    law = contact_law(system, pairs, history, dt)
     # springs of the previous step whose bodies no longer touch are deleted with their energy
     continued = np.zeros(history.key.size, dtype=bool)
     continued[pairs.index[pairs.found & pairs.touching]] = True
-    if system.friction > 0.0 or system.rolling_friction > 0.0:
-        k_t = tangential_stiffness(system, pairs)
-    if system.friction > 0.0:
-        friction = friction_forces(
-            system,
-            pairs,
-            history,
-            k_t,
-            normal.onset,
-            pressing,
-            np.maximum(normal.reported, 0.0),
-            ~continued,
-            dt,
-        )
-    if system.rolling_friction > 0.0:
-        rolling = rolling_moments(system, pairs, history, k_t, pressing, ~continued, dt)
+    deleted = ~continued
     capillary, bridge_energy, capillary_loss = np.zeros(count), np.zeros(count), 0.0
     if system.capillary is not None:
         capillary, bridge_energy, capillary_loss = bridge_forces(system, pairs, history)
@@ -508,16 +327,21 @@ def contact_forces(
     # ------------------------------------------------ forces and torques on the spheres
     on_sphere = pairs.partner < n
     unit = pairs.normal
-    force_on_p = (normal.force - capillary)[:, None] * unit + friction.force
-    torque_on_i = -cross(pairs.lever_i[:, None] * unit, friction.force) + rolling.force
-    torque_on_p = -cross(pairs.lever_p[:, None] * unit, friction.force) - rolling.force
     i, partner = pairs.i, pairs.partner[on_sphere]
-    force = sum_per_sphere(partner, force_on_p[on_sphere], n) - sum_per_sphere(i, force_on_p, n)
-    torque = sum_per_sphere(i, torque_on_i, n) + sum_per_sphere(partner, torque_on_p[on_sphere], n)
-    reported_on_p = (normal.reported - capillary)[:, None] * unit + friction.reported
-    reported_force = sum_per_sphere(partner, reported_on_p[on_sphere], n) - sum_per_sphere(
-        i, reported_on_p, n
-    )
+    lever_i, lever_p = pairs.lever_i, pairs.lever_p
+
+    def summed(normal_force, tangential, moment):
+        """(force, torque) on the spheres of per-contact loads (contact.contact_loads)."""
+        on_p, on_i, torque_on_p = (rows(vector) for vector in contact_loads(
+            normal_force, tangential, moment, columns(unit), lever_i, lever_p))
+        force = sum_per_sphere(partner, on_p[on_sphere], n) - sum_per_sphere(i, on_p, n)
+        torque = sum_per_sphere(i, on_i, n) + sum_per_sphere(partner, torque_on_p[on_sphere], n)
+        return force, torque
+
+    force, torque = summed(law.normal_force - capillary, law.tangential_force,
+                           law.rolling_moment)
+    reported_force, _ = summed(law.reported_normal_force - capillary,
+                               law.reported_tangential_force, law.rolling_moment)
 
     revealed = 0.0
     if system.bonds is not None:
@@ -528,20 +352,21 @@ def contact_forces(
         )
         if np.any(new):
             uncovered = new & np.isin(pairs.key, system.bond_keys[~bond_state.intact])
-            revealed = float(normal.energy[uncovered].sum())
+            revealed = float(law.normal_energy[uncovered].sum())
 
     new_history = ContactHistory(
         key=pairs.key,
         normal=unit,
-        tangential_force=friction.spring,
-        tangential_stiffness=k_t,
-        rolling_moment=rolling.spring,
+        tangential_force=rows(law.spring),
+        tangential_stiffness=law.tangential_stiffness,
+        rolling_moment=rows(law.rolling_moment),
         touching=pairs.touching,
         bridge=pairs.bridged,
-        tangential_energy=friction.energy,
-        rolling_energy=rolling.energy,
+        tangential_energy=law.tangential_energy,
+        rolling_energy=law.rolling_energy,
         bridge_energy=bridge_energy,
     )
+    no_moment = (0.0, 0.0, 0.0)
     return Contacts(
         force=force,
         torque=torque,
@@ -549,41 +374,29 @@ def contact_forces(
         i=i,
         partner=pairs.partner,
         overlap=-pairs.gap,
-        normal_force=normal.reported - capillary,
-        tangential_force=norm(friction.reported),
+        normal_force=law.reported_normal_force - capillary,
+        tangential_force=norm(law.reported_tangential_force),
         capillary_force=-capillary,
         elastic={
-            "normal": float(normal.energy.sum()),
-            "tangential": float(friction.energy.sum()),
-            "rolling": float(rolling.energy.sum()),
+            "normal": float(law.normal_energy.sum()),
+            "tangential": float(law.tangential_energy.sum()),
+            "rolling": float(law.rolling_energy.sum()),
             "capillary": float(bridge_energy.sum()),
         },
         dashpots={
-            "contact_damping": _on_spheres(
-                pairs, (normal.force - normal.elastic)[:, None] * unit, friction.sticking_dashpot,
-                n),
-            "friction": _on_spheres(pairs, 0.0, friction.sliding_dashpot, n),
+            "contact_damping": summed(law.normal_dashpot, law.sticking_dashpot, no_moment),
+            "friction": summed(0.0 * law.normal_dashpot, law.sliding_dashpot, no_moment),
         },
-        loss={"friction": friction.loss, "rolling": rolling.loss, "capillary": capillary_loss},
+        loss={
+            "friction": float((law.friction_rescale_loss + law.friction_slip_loss).sum()
+                              + history.tangential_energy[deleted].sum()),
+            "rolling": float((law.rolling_rescale_loss + law.rolling_slip_loss).sum()
+                             + history.rolling_energy[deleted].sum()),
+            "capillary": capillary_loss,
+        },
         revealed=revealed,
         reported_force=reported_force,
     )
-
-
-def _on_spheres(pairs: Pairs, normal_part, tangential_part, n: int):
-    """(force, torque) on each sphere of per-contact forces on the partner acting at the contact
-    point, a normal and a tangential part (the reaction −f on sphere i; the tangential part's
-    torques −(ℓ n) × f_t on i and on a partner sphere; the normal part has none)."""
-    on_sphere = pairs.partner < n
-    partner = pairs.partner[on_sphere]
-    lever_i = pairs.lever_i[:, None] * pairs.normal
-    lever_p = pairs.lever_p[:, None] * pairs.normal
-    on_partner = normal_part + tangential_part
-    force = sum_per_sphere(partner, on_partner[on_sphere], n) - sum_per_sphere(
-        pairs.i, on_partner, n)
-    torque = sum_per_sphere(pairs.i, -cross(lever_i, tangential_part), n) + sum_per_sphere(
-        partner, -cross(lever_p, tangential_part)[on_sphere], n)
-    return force, torque
 
 
 def dashpot_power(dashpots, velocity, spin) -> dict:

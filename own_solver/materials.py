@@ -1,4 +1,5 @@
-"""Effective contact properties: the standard Hertz–Mindlin mixing rules (physics.md §0).
+"""Effective contact properties: the standard Hertz–Mindlin mixing rules
+(docs/theory.md#effective-properties-of-a-contact).
 
 Each body carries two *compliances*; a contact adds them. A rigid body (E = inf) has zero
 compliance, so a sphere on a rigid wall gets E* = E/(1−ν²) and G* = G/(2−ν), and a wall of the
@@ -9,6 +10,23 @@ m* = m_sphere.
 from __future__ import annotations
 
 import numpy as np
+
+from .elementwise import select
+
+
+def sphere_volume(radius):
+    """V = 4/3 π R³."""
+    return 4.0 / 3.0 * np.pi * radius**3
+
+
+def sphere_mass(radius, density):
+    """m = ρ 4/3 π R³."""
+    return density * (4.0 / 3.0) * np.pi * radius**3
+
+
+def sphere_inertia(mass, radius):
+    """I = 2/5 m R² of a solid sphere about any axis through its centre."""
+    return 0.4 * mass * radius**2
 
 
 def shear_modulus(youngs_modulus, poisson_ratio):
@@ -48,7 +66,7 @@ def effective_mass(inverse_mass_a, inverse_mass_b, true_inverse_mass_a, true_inv
     """
     moving = inverse_mass_a + inverse_mass_b
     true = true_inverse_mass_a + true_inverse_mass_b
-    return 1.0 / np.where(moving > 0.0, moving, true)
+    return 1.0 / select(moving > 0.0, moving, true)
 
 
 def contact_moduli(youngs_a, poisson_a, youngs_b, poisson_b):

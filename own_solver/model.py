@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .damping import damping_law_conflict
 from .errors import ModelError
 
 NORMAL_MODELS = ("hertz", "hooke")
@@ -372,13 +373,9 @@ class ContactLaw:
             raise ModelError(
                 "contact.damping_law", self.damping_law, f"must be one of {DAMPING_LAWS}"
             )
-        if self.damping_law == "clamp_corrected" and self.tension_at_separation:
-            raise ModelError(
-                "contact.damping_law",
-                self.damping_law,
-                "'clamp_corrected' is derived for a clamped normal force and needs "
-                "tension_at_separation = False; use 'standard' with tension",
-            )
+        conflict = damping_law_conflict(self.damping_law, self.tension_at_separation)
+        if conflict:
+            raise ModelError("contact.damping_law", self.damping_law, conflict)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import dot, norm
+from .geometry import columns, dot, norm
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ def build_neighbour_list(
         if pairs.size:
             pairs = np.sort(pairs.astype(np.int64), axis=1)
             gap = (
-                norm(position[pairs[:, 1]] - position[pairs[:, 0]])
+                norm(columns(position[pairs[:, 1]] - position[pairs[:, 0]]))
                 - radius[pairs[:, 0]]
                 - radius[pairs[:, 1]]
             )
@@ -77,7 +77,8 @@ def build_neighbour_list(
         pair_i = pair_j = pair_keys = np.zeros(0, dtype=np.int64)
     if n_walls:
         # (N, W) heights: fine for the handful of walls a scenario has
-        height = (position @ wall_normal.T) - dot(wall_point, wall_normal)[None, :]
+        offset = dot(columns(wall_point), columns(wall_normal))
+        height = (position @ wall_normal.T) - offset[None, :]
         sphere, wall = np.nonzero(height - radius[:, None] < margin)  # row-major: sorted by (i, k)
         wall_keys = wall_key(sphere, wall, n, n_walls)
         wall_i, wall_partner = sphere.astype(np.int64), n + wall.astype(np.int64)
@@ -96,7 +97,7 @@ def build_neighbour_list(
 def needs_rebuild(position, neighbours: NeighbourList) -> bool:
     """True once any sphere has moved more than half the skin since the list was built."""
     moved = position - neighbours.reference_position
-    return bool(np.max(dot(moved, moved)) > (0.5 * neighbours.skin_m) ** 2)
+    return bool(np.max(dot(columns(moved), columns(moved))) > (0.5 * neighbours.skin_m) ** 2)
 
 
 def match_keys(previous_keys, keys):

@@ -1,4 +1,5 @@
-"""Normal contact: elastic laws, their energies and the dashpot (arrays over contacts).
+"""Normal contact: elastic laws, their energies and the dashpot (elementwise: floats or arrays
+over contacts, :mod:`own_solver.elementwise`).
 
 overlap δ > 0 when touching; approach_rate δ̇ = −(v_rel · n) > 0 while the bodies approach.
 """
@@ -6,6 +7,9 @@ overlap δ > 0 when touching; approach_rate δ̇ = −(v_rel · n) > 0 while the
 from __future__ import annotations
 
 import numpy as np
+
+from .damping import hertz_damping_coefficient, hooke_damping_coefficient
+from .elementwise import positive, safe_divisor, select
 
 
 def hooke_force(normal_stiffness, overlap):
@@ -19,7 +23,8 @@ def hooke_energy(normal_stiffness, overlap):
 
 
 def hertz_force(effective_modulus, effective_radius, overlap):
-    """Hertz F = 4/3 E* √R* δ^{3/2} (physics.md §0; the lecture's (1−2ν*) is a typo, §1.3)."""
+    """Hertz F = 4/3 E* √R* δ^{3/2} (docs/theory.md#effective-properties-of-a-contact; the
+    lecture's (1−2ν*) is a typo: docs/theory.md#lecture-stiffness-against-hertz-and-mindlin)."""
     return (4.0 / 3.0) * effective_modulus * np.sqrt(effective_radius) * overlap * np.sqrt(overlap)
 
 
@@ -33,6 +38,30 @@ def hertz_energy(effective_modulus, effective_radius, overlap):
 def hertz_tangent_stiffness(effective_modulus, effective_radius, overlap):
     """S_n = dF/dδ = 2 E* √(R* δ) (= 1.5 × the secant stiffness F/δ)."""
     return 2.0 * effective_modulus * np.sqrt(effective_radius * overlap)
+
+
+def normal_spring(hooke, normal_stiffness, effective_modulus, effective_radius, overlap):
+    """(F_el, elastic energy, the stiffness the dashpot scales with) of the normal spring:
+    Hooke (k_n δ, ½k_n δ², k_n) or Hertz (4/3 E*√R* δ^{3/2}, 8/15 E*√R* δ^{5/2}, S_n)."""
+    if hooke:
+        return (hooke_force(normal_stiffness, overlap), hooke_energy(normal_stiffness, overlap),
+                normal_stiffness + 0.0 * overlap)
+    return (hertz_force(effective_modulus, effective_radius, overlap),
+            hertz_energy(effective_modulus, effective_radius, overlap),
+            hertz_tangent_stiffness(effective_modulus, effective_radius, overlap))
+
+
+def normal_dashpot_coefficient(hooke, zeta, stiffness, effective_mass):
+    """c_n (or c_t with the tangential stiffness) from the damping ratio ζ: 2ζ√(m* k) for the
+    linear spring, 2√(5/6) ζ √(m* S) with the Hertz tangent stiffness S (own_solver.damping)."""
+    if hooke:
+        return hooke_damping_coefficient(zeta, stiffness, effective_mass)
+    return hertz_damping_coefficient(zeta, stiffness, effective_mass)
+
+
+def onset_exponent(hooke):
+    """p of the dashpot c ∝ δ^p: 0 for Hooke, ¼ for Hertz (c ∝ √S_n ∝ δ^{1/4})."""
+    return 0.0 if hooke else 0.25
 
 
 def dashpot_onset_weight(overlap, approach_rate, dt, exponent=0.0):
@@ -50,18 +79,17 @@ def dashpot_onset_weight(overlap, approach_rate, dt, exponent=0.0):
     is the only touching step whose window reaches the crossing, and the impulse it must deliver
     is D(δ + |δ̇| dt/2) − D(0) (from the crossing to the far end of its window, including the
     part of the neighbouring window that no touching step covers). For c ∝ δ^p that is the
-    weight w = (r + ½)^{1+p} / ((1 + p) r^p) on c(δ) δ̇ dt; inside the contact (r >= 1) w = 1.
-    The errors in e are then O(dt²).
+    weight w = (r + ½)^{1+p} / ((1 + p) r^p) on c(δ) δ̇ dt; elsewhere (r >= 1, or δ̇ = 0) w = 1.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        steps_to_surface = overlap / (np.abs(approach_rate) * dt)
-        weight = (steps_to_surface + 0.5) ** (1.0 + exponent) / (
-            (1.0 + exponent) * steps_to_surface**exponent
-        )
-    return np.where(steps_to_surface < 1.0, weight, 1.0)
+    window = np.abs(approach_rate) * dt
+    steps = overlap / safe_divisor(window)
+    near = (window != 0.0) & (steps < 1.0)
+    r = select(near, steps, 1.0)
+    weight = (r + 0.5) ** (1.0 + exponent) / ((1.0 + exponent) * r**exponent)
+    return select(near, weight, 1.0)
 
 
 def normal_contact_force(elastic_force, damping_force, tension_at_separation: bool):
     """F_n = F_el + F_d (repulsive positive); clamped at F_n >= 0 unless the contact may pull."""
     total = elastic_force + damping_force
-    return total if tension_at_separation else np.maximum(total, 0.0)
+    return total if tension_at_separation else positive(total)

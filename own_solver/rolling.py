@@ -2,7 +2,8 @@
 
 The relative rolling rotation Δθ_r = (ω_i − ω_p)_t dt (its tangent-plane part) loads a rotational
 spring M_r ← M_r − k_r Δθ_r on sphere i (−M_r on the partner), capped at |M_r| <= μ_r R* f_n.
-The stiffness is LIGGGHTS ``epsd2``'s k_r = k_t R*² (physics.md §4.2) and, like LIGGGHTS epsd2,
+The stiffness is LIGGGHTS ``epsd2``'s k_r = k_t R*² (docs/theory.md#rolling-resistance) and, like
+LIGGGHTS epsd2,
 there is no rolling dashpot. The spring reuses the incremental machinery of
 :mod:`own_solver.tangential` (carry into the new frame, rescale when shrinking, cap, slip loss).
 Once fully mobilised it gives the type-A answers: a sphere rolling on flat ground decelerates at

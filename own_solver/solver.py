@@ -322,8 +322,8 @@ def _check_run_arguments(dt_s, duration_s, output_every, skin_m):
 
 def choose_kernel(kernel: str, system: System, n_steps: int) -> str:
     """The step loop a run uses: ``"numpy"`` (this module's loop over interactions.evaluate, the
-    reference, every scenario) or ``"numba"`` (the steps compiled, fast.Driver: no bonds, no
-    liquid bridges). ``"auto"`` takes numba
+    reference, every scenario) or ``"numba"`` (the steps compiled, fast.Driver: every scenario
+    but liquid bridges). ``"auto"`` takes numba
     when it is installed, covers the scenario and the run has at least
     ``AUTO_NUMBA_MIN_PARTICLE_STEPS`` sphere-steps or ``AUTO_NUMBA_MIN_STEPS`` steps; asking
     for ``"numba"`` where it cannot run is an error."""
@@ -401,8 +401,10 @@ def run(
             damp_f += local_damping(force, v_half, system.local_damping)
             damp_t += local_damping(torque, w_half, system.local_damping)
         if system.viscous_damping > 0.0:
-            damp_f += viscous_damping(v_half, system.inertial_mass, system.viscous_damping)
-            damp_t += viscous_damping(w_half, system.inertial_inertia, system.viscous_damping)
+            damp_f += viscous_damping(v_half, system.inertial_mass[:, None],
+                                      system.viscous_damping)
+            damp_t += viscous_damping(w_half, system.inertial_inertia[:, None],
+                                      system.viscous_damping)
         return force + damp_f, torque + damp_t, damp_f, damp_t, applied
 
     evaluation = evaluate(

@@ -13,9 +13,10 @@ import numpy as np
 
 from .bonds import BondConstants, bond_constants
 from .capillary import rupture_distance
+from .contact import LawConstants
 from .damping import damping_ratio
 from .loads import LoadTable, load_table
-from .materials import normal_compliance, shear_compliance
+from .materials import normal_compliance, shear_compliance, sphere_inertia, sphere_mass
 from .neighbours import pair_key
 
 
@@ -38,14 +39,7 @@ class System:
     wall_point: np.ndarray  # (W, 3)
     wall_normal: np.ndarray  # (W, 3) unit, towards the spheres
     gravity: np.ndarray  # (3,)
-    normal_model: str
-    normal_stiffness: float  # Hooke k_n (nan for Hertz)
-    tangential_stiffness: float  # given k_t (nan: Mindlin for Hertz, k_n for Hooke)
-    zeta: float  # damping ratio from e and the damping law
-    friction: float
-    rolling_friction: float
-    tension_at_separation: bool
-    tangential_damping: bool
+    law: LawConstants  # the contact law (ζ from e and the damping law)
     capillary: object  # Capillary or None
     rupture_distance: float  # 0 without capillary
     bonds: BondConstants | None
@@ -59,7 +53,7 @@ def build_system(model) -> System:
     spheres = model.spheres
     n, n_walls = spheres.count, len(model.walls)
     radius = spheres.radius_m
-    mass = spheres.density_kg_m3 * (4.0 / 3.0) * math.pi * radius**3
+    mass = sphere_mass(radius, spheres.density_kg_m3)
     inertial_mass = model.density_scaling * mass
     youngs = np.array([m.youngs_modulus_Pa for m in model.materials])
     poisson = np.array([m.poisson_ratio for m in model.materials])
@@ -82,7 +76,7 @@ def build_system(model) -> System:
         radius=radius,
         mass=mass,
         inertial_mass=inertial_mass,
-        inertial_inertia=0.4 * inertial_mass * radius**2,
+        inertial_inertia=sphere_inertia(inertial_mass, radius),
         fixed=spheres.fixed,
         body_radius=np.concatenate([radius, np.full(n_walls, np.inf)]),
         body_inverse_radius=np.concatenate([1.0 / radius, np.zeros(n_walls)]),
@@ -93,18 +87,18 @@ def build_system(model) -> System:
         wall_point=np.array([w.point_m for w in model.walls], dtype=np.float64).reshape(-1, 3),
         wall_normal=wall_normal,
         gravity=np.array(model.gravity_m_s2, dtype=np.float64),
-        normal_model=contact.normal_model,
-        normal_stiffness=np.nan
-        if contact.normal_stiffness_N_m is None
-        else contact.normal_stiffness_N_m,
-        tangential_stiffness=np.nan
-        if contact.tangential_stiffness_N_m is None
-        else contact.tangential_stiffness_N_m,
-        zeta=damping_ratio(contact.restitution, contact.damping_law),
-        friction=contact.friction,
-        rolling_friction=contact.rolling_friction,
-        tension_at_separation=contact.tension_at_separation,
-        tangential_damping=contact.tangential_damping,
+        law=LawConstants(
+            hooke=contact.normal_model == "hooke",
+            normal_stiffness=math.nan if contact.normal_stiffness_N_m is None
+            else float(contact.normal_stiffness_N_m),
+            tangential_stiffness=math.nan if contact.tangential_stiffness_N_m is None
+            else float(contact.tangential_stiffness_N_m),
+            zeta=float(damping_ratio(contact.restitution, contact.damping_law)),
+            friction=float(contact.friction),
+            rolling_friction=float(contact.rolling_friction),
+            tension=bool(contact.tension_at_separation),
+            tangential_damping=bool(contact.tangential_damping),
+        ),
         capillary=capillary,
         rupture_distance=0.0
         if capillary is None

@@ -1,4 +1,5 @@
-"""Tangential contact: Mindlin no-slip stiffness, an incremental spring with Coulomb cap.
+"""Tangential contact: Mindlin no-slip stiffness, an incremental spring with Coulomb cap
+(elementwise, vectors as component triples: :mod:`own_solver.geometry`).
 
 The spring stores the tangential force f_s (on the partner body p, in the current tangent
 plane). Each step it is carried into the current contact frame
@@ -24,11 +25,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import dot
+from .elementwise import safe_divisor, select
+from .geometry import dot, rotate_with_contact, scale
 
 
 def mindlin_stiffness(effective_shear_modulus, effective_radius, overlap):
-    """Mindlin no-slip k_t = 8 G* √(R* δ) = 8 G* a, a the contact radius (physics.md §0)."""
+    """Mindlin no-slip k_t = 8 G* √(R* δ) = 8 G* a, a the contact radius
+    (docs/theory.md#effective-properties-of-a-contact)."""
     return 8.0 * effective_shear_modulus * np.sqrt(effective_radius * overlap)
 
 
@@ -42,53 +45,51 @@ def rescale_on_shrinking(previous_force, previous_stiffness, stiffness):
     ``mindlin_rescale`` variants rescale the history on unloading for the same reason).
     Returns (force, energy lost >= 0).
     """
-    ratio = np.where(
-        stiffness < previous_stiffness,
-        stiffness / np.where(previous_stiffness > 0, previous_stiffness, 1.0),
-        1.0,
-    )
-    force = previous_force * ratio[:, None]
+    ratio = select(stiffness < previous_stiffness,
+                   stiffness / select(previous_stiffness > 0, previous_stiffness, 1.0), 1.0)
     squared = dot(previous_force, previous_force)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        before = np.where(previous_stiffness > 0, 0.5 * squared / previous_stiffness, 0.0)
-        after = np.where(stiffness > 0, 0.5 * squared * ratio**2 / stiffness, 0.0)
-    return force, before - after
+    before = select(previous_stiffness > 0, 0.5 * squared / safe_divisor(previous_stiffness),
+                    0.0)
+    after = select(stiffness > 0, 0.5 * squared * ratio**2 / safe_divisor(stiffness), 0.0)
+    return scale(previous_force, ratio), before - after
+
+
+def carry_spring(stored, previous_normal, normal, twist_angle, previous_stiffness, stiffness):
+    """A stored spring (force or moment) carried into this step's contact frame
+    (geometry.rotate_with_contact) and to this step's stiffness (:func:`rescale_on_shrinking`):
+    (vector, energy lost)."""
+    return rescale_on_shrinking(rotate_with_contact(stored, previous_normal, normal,
+                                                    twist_angle), previous_stiffness, stiffness)
 
 
 def coulomb_spring(spring_force, stiffness, increment, damping_force, cap):
     """One step of an incremental spring–dashpot capped by Coulomb friction.
 
     trial f_s = f_s − k Δs; total f = f_s + f_d; if |f| > cap both parts are scaled by
-    cap/|f| (slip). Returns (force, new spring force, dashpot share of the force, slipping mask,
-    slip loss). The
-    slip loss is the work done on the spring in this step, −½(f_s,old + f_s,new)·Δs (trapezoid,
-    as velocity Verlet integrates it), minus the change of its stored energy |f_s|²/(2k): zero
-    while sticking, μ f_n |Δs| in steady sliding without dashpot.
+    cap/|f| (slip). Returns (force, new spring force, dashpot share of the force, slipping,
+    slip loss). The slip loss is the work done on the spring in this step,
+    −½(f_s,old + f_s,new)·Δs (trapezoid, as velocity Verlet integrates it), minus the change of
+    its stored energy |f_s|²/(2k): zero while sticking, μ f_n |Δs| in steady sliding without
+    dashpot.
     """
-    trial = spring_force - stiffness[:, None] * increment
-    total = trial + damping_force
+    trial = (spring_force[0] - stiffness * increment[0], spring_force[1] - stiffness * increment[1],
+             spring_force[2] - stiffness * increment[2])
+    total = (trial[0] + damping_force[0], trial[1] + damping_force[1],
+             trial[2] + damping_force[2])
     magnitude = np.sqrt(dot(total, total))
     slipping = magnitude > cap
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.where(slipping, cap / np.where(magnitude > 0, magnitude, 1.0), 1.0)[:, None]
-    new_spring = trial * scale
-    work_on_spring = -0.5 * dot(spring_force + new_spring, increment)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        stored_change = np.where(
-            stiffness > 0,
-            (dot(new_spring, new_spring) - dot(spring_force, spring_force))
-            / (2.0 * np.where(stiffness > 0, stiffness, 1.0)),
-            0.0,
-        )
-    slip_loss = np.where(slipping, work_on_spring - stored_change, 0.0)
-    return total * scale, new_spring, damping_force * scale, slipping, slip_loss
+    factor = select(slipping, cap / select(magnitude > 0, magnitude, 1.0), 1.0)
+    new_spring = scale(trial, factor)
+    work_on_spring = -0.5 * dot((spring_force[0] + new_spring[0], spring_force[1] + new_spring[1],
+                                 spring_force[2] + new_spring[2]), increment)
+    stored_change = select(stiffness > 0, (dot(new_spring, new_spring)
+                                           - dot(spring_force, spring_force))
+                           / (2.0 * safe_divisor(stiffness)), 0.0)
+    slip_loss = select(slipping, work_on_spring - stored_change, 0.0)
+    return scale(total, factor), new_spring, scale(damping_force, factor), slipping, slip_loss
 
 
 def spring_energy(spring_force, stiffness):
     """Stored elastic energy |f_s|²/(2k) of an incremental spring (0 where k = 0)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(
-            stiffness > 0,
-            0.5 * dot(spring_force, spring_force) / np.where(stiffness > 0, stiffness, 1.0),
-            0.0,
-        )
+    return select(stiffness > 0, 0.5 * dot(spring_force, spring_force) / safe_divisor(stiffness),
+                  0.0)

@@ -1,4 +1,4 @@
-"""Critical time step of velocity Verlet and the Rayleigh time (DESIGN.md, "dt_s").
+"""Critical time step of velocity Verlet and the Rayleigh time (docs/contracts.md, "dt_s").
 
 This is the one implementation the whole workbench uses (the workbench translates its scenario
 into a :class:`own_solver.Model` and calls :func:`critical_time_step`).
@@ -60,6 +60,8 @@ from .materials import (
     normal_compliance,
     shear_compliance,
     shear_modulus,
+    sphere_inertia,
+    sphere_mass,
 )
 from .normal import hertz_tangent_stiffness
 from .rolling import rolling_stiffness
@@ -207,8 +209,8 @@ def critical_time_step(model, max_overlap_m: float | None = None,
     n = spheres.count
     radius = spheres.radius_m
     scaling = model.density_scaling
-    mass = scaling * spheres.density_kg_m3 * (4.0 / 3.0) * math.pi * radius**3
-    inertia = 0.4 * mass * radius**2
+    mass = scaling * sphere_mass(radius, spheres.density_kg_m3)
+    inertia = sphere_inertia(mass, radius)
     youngs = np.array([m.youngs_modulus_Pa for m in model.materials])
     poisson = np.array([m.poisson_ratio for m in model.materials])
     e_compliance = normal_compliance(youngs, poisson)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -14,17 +15,48 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def run_cli(*args: str, cwd: Path | None = None, env: dict[str, str] | None = None,
             timeout: float = 600) -> subprocess.CompletedProcess:
-    """``python -m workbench ARGS`` with this interpreter; returns the completed process."""
+    """``python -m workbench ARGS`` with this interpreter; returns the completed process. Every
+    summary.json a ``run`` or ``report`` writes is validated against the JSON Schema of the
+    contract (comparisons/schema/summary.schema.json)."""
     full_env = dict(os.environ)
     full_env.pop("WORKBENCH_CONFIG", None)
     if env:
         full_env.update(env)
-    return subprocess.run([sys.executable, "-m", "workbench", *args], cwd=cwd or ROOT,
+    started = time.time()
+    proc = subprocess.run([sys.executable, "-m", "workbench", *args], cwd=cwd or ROOT,
                           env=full_env, capture_output=True, text=True, timeout=timeout,
                           stdin=subprocess.DEVNULL)
+    written = _summary_written(args, Path(cwd or ROOT), started)
+    if written is not None:
+        from comparisons.schema import validate_summary
+
+        validate_summary(written)
+    return proc
+
+
+def _summary_written(args, cwd: Path, since: float) -> Path | None:
+    """The summary.json a run/report command wrote (not one it found and left), or None."""
+    args = list(args)
+    if not args or args[0] not in ("run", "report"):
+        return None
+    if args[0] == "run":
+        folder = args[args.index("--out") + 1] if "--out" in args[:-1] else None
+    else:
+        folder = next((a for a in args[1:] if not a.startswith("-")), None)
+    if folder is None:
+        return None
+    path = cwd / folder / "summary.json"
+    return path if path.is_file() and path.stat().st_mtime >= since - 1.0 else None
 
 
 @pytest.fixture(scope="session")
 def cli():
     """Run the workbench CLI in a subprocess: ``cli("run", "elastic_impact", ...)``."""
     return run_cli
+
+
+def pytest_collection_modifyitems(items):
+    """The default-suite conformance module first: it is the longest single unit of work (one
+    suite run shared by its tests), so under ``make test``'s two pytest-xdist workers it starts
+    at once and the other worker takes the rest of the tests beside it."""
+    items.sort(key=lambda item: item.nodeid.split("::")[0] != "tests/test_conformance.py")

@@ -1,5 +1,5 @@
 """Every dt_fraction below 1 gives a stable, correct run on every engine that supports the case
-(DESIGN.md "dt_s"): the time-step sweep of issue 10 on the real engines.
+(docs/contracts.md "dt_s"): the time-step sweep of issue 10 on the real engines.
 
 The three damped systems whose modes the critical step must count — a sticking sphere (the
 tangential–rotational mode, ω² = 3.5 k_t/m, damping ratio 1.7 ζ), a rolling sphere with rolling

@@ -1,4 +1,5 @@
-"""``workbench bench``: throughput of every engine on the same settling scenario (DESIGN.md).
+"""``workbench bench``: throughput of every engine on the same settling scenario
+(docs/contracts.md).
 
 The scenario is the ``settling`` case with ``--n-particles N`` spheres (default 8000), run for
 exactly ``--steps S`` steps (default 2000) of the case's time step (1e-5 s at the defaults),
@@ -12,11 +13,9 @@ Each run is timed twice:
 * ``wall_s`` — the stepping alone, as the engine's own timer or a marker reports it:
   LIGGGHTS and LAMMPS "Loop time of X on 1 procs" in their log minus the output time of the
   log's timing breakdown (LIGGGHTS "Outpt time", LAMMPS "Output" avg; the two output frames are
-  written inside the loop); YADE: ``time.perf_counter()`` marks in the script's per-step hook,
-  after the step-0 output and before the step-S output, i.e. S force evaluations and S
-  integrations (the bench renders the production script with that hook wrapped, nothing else
-  changed); own_solver: ``wall_s`` in its ``status.json`` (the stepping, set-up and table
-  building excluded);
+  written inside the loop); YADE: the ``time.perf_counter()`` marks its driver writes around
+  steps 0..S; own_solver: ``wall_s`` in its ``status.json`` (the stepping, set-up and table
+  building excluded) — each adapter's ``stepping_time``;
 * the process wall time, measured here around the whole engine process; ``startup_s`` is the
   rest (start-up, input parsing, set-up, writing the output): process wall time − wall_s.
 
@@ -40,7 +39,6 @@ import dataclasses
 import json
 import math
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -52,11 +50,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import jinja2
-
 from .cases import get_case
 from .engines import ENGINE_NAMES, Engine, check_engine_name, get_engine
-from .engines.base import STDERR_FILE, STDOUT_FILE, RunRecord
+from .engines.process import STDERR_FILE, STDOUT_FILE, RunRecord
+from .engines.sanity import check_trajectory
 from .errors import InputError, WorkbenchError
 from .profile import Config
 from .scenario import Scenario
@@ -67,33 +64,6 @@ DEFAULT_STEPS = 2000
 DEFAULT_TIMEOUT_S = 3600.0
 EXIT_OK, EXIT_INPUT, EXIT_RUN = 0, 2, 3
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-YADE_TIMING_FILE = "bench_timing.json"
-
-#: The YADE production script with its per-step hook wrapped by two timer marks.
-YADE_BENCH_TEMPLATE = """{% extends "run.py.j2" %}
-{% block run %}
-# --- workbench bench: stepping timer ------------------------------------------------------
-# 'start' after the step-0 hook (its output frame written), 'end' when the hook of step
-# N_STEPS is entered (before the last frame): N_STEPS force evaluations and integrations.
-import time as wb_bench_time
-WB_BENCH = {}
-wb_step_unbenched = wb_step
-
-
-def wb_step():
-    s = O.iter
-    if s == N_STEPS:
-        WB_BENCH['end'] = wb_bench_time.perf_counter()
-    wb_step_unbenched()
-    if s == 0:
-        WB_BENCH['start'] = wb_bench_time.perf_counter()
-
-
-{{ super() }}
-with open('""" + YADE_TIMING_FILE + """', 'w') as out:
-    json.dump({'wall_s': WB_BENCH['end'] - WB_BENCH['start'], 'steps': N_STEPS}, out)
-{% endblock %}
-"""
 
 
 @dataclass
@@ -157,59 +127,9 @@ def select_engines(names: Sequence[str] | None, config: Config) -> list[Engine]:
     return [e for e in (get_engine(n, config) for n in ENGINE_NAMES) if e.available()]
 
 
-# --- the timers ------------------------------------------------------------------------------
-def _log_text(path: Path) -> str:
-    return path.read_text(errors="replace") if path.exists() else ""
-
-
-def loop_and_output_time(log: str) -> tuple[float | None, float]:
-    """("Loop time of X" summed over the log's runs, output time of the timing breakdown)."""
-    loops = re.findall(r"^Loop time of (\S+) on \d+ procs", log, re.MULTILINE)
-    if not loops:
-        return None, 0.0
-    # LAMMPS: "Output  | min | avg | max | ..."; LIGGGHTS: "Outpt time (%) = X (pct)"
-    outputs = [float(m) for m in re.findall(r"^Output\s*\|\s*\S+\s*\|\s*(\S+)", log,
-                                            re.MULTILINE)]
-    outputs += [float(m) for m in re.findall(r"^Outpt time \(%\) = (\S+)", log, re.MULTILINE)]
-    return sum(float(x) for x in loops), sum(outputs)
-
-
-def stepping_time(engine_name: str, workdir: Path) -> tuple[float | None, str]:
-    """(seconds of stepping, how it was measured) from the run directory."""
-    if engine_name in ("liggghts", "lammps"):
-        log_name = "log.liggghts" if engine_name == "liggghts" else "log.lammps"
-        loop, output = loop_and_output_time(_log_text(workdir / log_name))
-        if loop is None:
-            return None, f"no 'Loop time' line in {log_name}"
-        return loop - output, (f"{log_name}: Loop time {loop:.6g} s minus output "
-                               f"{output:.3g} s")
-    path = workdir / (YADE_TIMING_FILE if engine_name == "yade" else "status.json")
-    try:
-        data = json.loads(path.read_text())
-        wall = float(data["wall_s"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None, f"no wall_s in {path.name}"
-    how = ("perf_counter marks around steps 0..S in the script" if engine_name == "yade"
-           else "own_solver status.json wall_s")
-    return wall, how
-
-
 # --- running one engine ----------------------------------------------------------------------
-def render(engine: Engine, scenario: Scenario):
-    bundle = engine.render(scenario)
-    if engine.name == "yade":
-        from .engines import yade as yade_module
-
-        env = yade_module._environment()
-        env.loader = jinja2.ChoiceLoader([jinja2.DictLoader({"bench.py.j2":
-                                                             YADE_BENCH_TEMPLATE}), env.loader])
-        script = env.get_template("bench.py.j2").render(**engine._context(scenario))
-        bundle = dataclasses.replace(bundle, files={**bundle.files, bundle.entry: script})
-    return bundle
-
-
 def _environment(engine: Engine) -> dict[str, str]:
-    env = engine.environment()
+    env = dict(engine.launch().env)
     env.update({k: "1" for k in THREAD_VARIABLES})
     return env
 
@@ -272,7 +192,7 @@ def bench_one(engine: Engine, scenario: Scenario, steps: int, workdir: Path) -> 
         row.status, row.reason = "unsupported", support.reason
         return row
     try:
-        bundle = render(engine, scenario)
+        bundle = engine.render(scenario)
         bundle.write(workdir)
         argv = [str(a) for a in engine.command(bundle, workdir)]
         timeout = engine.profile.timeout_s or DEFAULT_TIMEOUT_S
@@ -281,7 +201,8 @@ def bench_one(engine: Engine, scenario: Scenario, steps: int, workdir: Path) -> 
         record = RunRecord(engine=engine.name, argv=argv, returncode=code, started=started,
                            ended=started + process_wall, workdir=workdir)
         engine.check_output(record)
-        engine.read(workdir)  # the adapter's sanity checks: all spheres, finite, no blow-up
+        # the runner's sanity stage: all spheres to the end, finite values, no blow-up
+        check_trajectory(engine.read(workdir), workdir, scenario, engine.name)
     except TimeoutError as exc:
         row.status, row.reason = "timeout", str(exc)
         return row
@@ -289,7 +210,7 @@ def bench_one(engine: Engine, scenario: Scenario, steps: int, workdir: Path) -> 
         row.status = getattr(exc, "status", "error") or "error"
         row.reason = str(exc).splitlines()[0]
         return row
-    wall, how = stepping_time(engine.name, workdir)
+    wall, how = engine.stepping_time(workdir)
     row.peak_rss_MiB, row.process_wall_s, row.timer = rss, process_wall, how
     if wall is None or not wall > 0.0:
         row.status, row.reason = "error", f"no stepping time: {how}"
@@ -315,10 +236,13 @@ def print_table(rows: list[BenchRow], file=sys.stdout) -> None:
               f"{_fmt(r.wall_s, '9.4g')} {_fmt(r.particle_steps_per_s, '17.4g')} "
               f"{_fmt(r.peak_rss_MiB, '13.1f')}  {status}", file=file)
     for n in dict.fromkeys(r.n_particles for r in rows):
-        by = {r.engine: r for r in rows if r.n_particles == n and r.status == "ok"}
-        if "own" in by and "liggghts" in by:
-            ratio = by["own"].particle_steps_per_s / by["liggghts"].particle_steps_per_s
-            print(f"N = {n}: own / LIGGGHTS = {ratio:.3g}", file=file)
+        ok = [r for r in rows if r.n_particles == n and r.status == "ok"]
+        if len(ok) > 1:  # throughput ratios to the first engine measured, in one run
+            first = ok[0]
+            ratios = ", ".join(f"{r.engine} / {first.engine} = "
+                               f"{r.particle_steps_per_s / first.particle_steps_per_s:.3g}"
+                               for r in ok[1:])
+            print(f"N = {n}: {ratios}", file=file)
 
 
 def run_bench(args, config: Config) -> int:
@@ -355,5 +279,4 @@ def run_bench(args, config: Config) -> int:
     return EXIT_RUN if failed else EXIT_OK
 
 
-__all__ = ["BenchRow", "bench_one", "bench_scenarios", "loop_and_output_time", "run_bench",
-           "stepping_time"]
+__all__ = ["BenchRow", "bench_one", "bench_scenarios", "run_bench"]

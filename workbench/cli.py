@@ -1,4 +1,4 @@
-"""The ``workbench`` command line (DESIGN.md contract).
+"""The ``workbench`` command line (docs/contracts.md contract).
 
 Exit codes, first that applies: 2 bad input (nothing run); 3 some run errored, timed out, was
 interrupted or went unstable where the variant did not expect it; 1 some check failed; 0 otherwise.
@@ -279,16 +279,10 @@ def cmd_run(args) -> int:
     from comparisons.report import complete_summary, write_reports
 
     from .executors import SlurmOptions, make_executor
-    from .runner import (
-        Progress,
-        Runner,
-        RunSettings,
-        exit_status,
-        expand,
-        mpi_capable,
-        plan_variants,
-        write_summary,
-    )
+    from .planning import RunSettings, expand, mpi_capable, plan_variants
+    from .progress import Progress
+    from .records import exit_status, write_summary
+    from .runner import Runner
 
     # runner options first: a bad one is refused before any engine is probed
     ranks = _positive_int("--mpi-ranks", args.mpi_ranks, allow_none=False)
@@ -323,9 +317,11 @@ def cmd_run(args) -> int:
     engines = _select_engines(args, config)
     if ranks > 1:
         serial = [e.name for e in engines if not mpi_capable(e)]
+        parallel = [e.name for e in engines if mpi_capable(e)]
         if args.engine and serial:
+            under_mpi = [e.name for e in all_engines(config) if mpi_capable(e)]
             raise InputError("--mpi-ranks", ranks, "1 for engines without MPI; MPI runs on "
-                             "liggghts and lammps", f"not on {', '.join(serial)}")
+                             + " and ".join(under_mpi), f"not on {', '.join(serial)}")
     if args.engine:  # an engine asked for by name must be able to run every variant's length
         for v in variants:
             for engine in engines:
@@ -345,7 +341,7 @@ def cmd_run(args) -> int:
         print(f"workbench: warning: {warning}", flush=True)
     earlier = runner.earlier_runs(specs)
     out.mkdir(parents=True, exist_ok=True)
-    mpi = f", {ranks} MPI ranks on liggghts/lammps" if ranks > 1 else ""
+    mpi = f", {ranks} MPI ranks on {'/'.join(parallel)}" if ranks > 1 else ""
     print(f"workbench: {len(specs)} runs on {', '.join(e.name for e in engines)} -> {out} "
           f"({args.executor}, {jobs} at a time{mpi})", flush=True)
     if earlier:
@@ -356,7 +352,9 @@ def cmd_run(args) -> int:
     def _terminate(signum, frame):  # SIGTERM (kill, a batch system) stops like Ctrl-C
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    # restored on the way out: main() may run in a longer-lived process (a test, a notebook),
+    # whose children would otherwise inherit an ignored Ctrl-C
+    previous = signal.signal(signal.SIGTERM, _terminate), signal.getsignal(signal.SIGINT)
     try:
         summary = runner.run_all(specs + earlier)
     except KeyboardInterrupt:
@@ -367,7 +365,8 @@ def cmd_run(args) -> int:
               "interrupted; rerun the same command to resume", file=sys.stderr)
         return EXIT_RUN
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, previous[0])
+        signal.signal(signal.SIGINT, previous[1])
     # The cross-engine and curve checks count for the exit status like the theory checks.
     summary = complete_summary(out, summary)
     path = write_summary(out, summary)
@@ -399,7 +398,7 @@ def _print_summary(summary: dict[str, Any]) -> None:
 def cmd_report(args) -> int:
     from comparisons.report import write_reports
 
-    from .runner import load_summary
+    from .records import load_summary
 
     out = Path(args.dir)
     summary = load_summary(out)
@@ -457,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--slurm-cpus-per-task", type=int, metavar="N",
                      help="SLURM cpus per run (default: the MPI ranks)")
     run.add_argument("--mpi-ranks", type=int, default=1, metavar="N",
-                     help="MPI ranks per run on liggghts and lammps (default 1)")
+                     help="MPI ranks per run on the engines that run under MPI (default 1)")
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser("report", help="write the reports of a results directory")

@@ -4,7 +4,8 @@ The formulas live in one place, :mod:`own_solver.damping` (the reference solver'
 physics, with derivations): zeta(e) = -ln e / sqrt(pi^2 + ln^2 e) for the ``standard`` law, the
 exact clamped restitution e_clamped(zeta) of a linear dashpot whose force cannot pull, and its
 inverse zeta*(e) for ``clamp_corrected``. By the exact equivalence of Hertz with delta^(1/4)
-damping and the linear dashpot (physics.md §2.2) the same zeta in
+damping and the linear dashpot (docs/theory.md#hertz-with-the-tangent-stiffness-dashpot) the same
+zeta in
 gamma_n = 2 sqrt(5/6) zeta sqrt(S_n m*) gives the same restitution at every impact speed.
 
 This module states them in the workbench's terms: which zeta a scenario means, which e a correct

@@ -26,16 +26,28 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
-from .engines.base import interrupt_all
+from .engines.process import interrupt_all
 from .errors import InputError
+from .records import Prepared, RunOutcome
 
-if TYPE_CHECKING:
-    from .runner import Prepared, Runner, RunOutcome
 
-OnStart = Callable[["Prepared"], None]
-OnDone = Callable[["Prepared", "RunOutcome"], None]
+class Runner(Protocol):
+    """What an executor needs of the runner (workbench.runner.Runner)."""
+
+    def execute_prepared(self, prep: Prepared) -> RunOutcome: ...
+
+    def record_failure(self, prep: Prepared, status: str, reason: str, evidence: str = "", *,
+                       done: bool = True) -> RunOutcome: ...
+
+    def max_threads(self) -> int: ...
+
+    settings: Any  # planning.RunSettings (mpi_ranks)
+    progress: Any  # progress.Progress
+
+OnStart = Callable[[Prepared], None]
+OnDone = Callable[[Prepared, RunOutcome], None]
 EXECUTORS = ("local", "slurm")
 
 
@@ -142,7 +154,7 @@ class SlurmExecutor:
         ex = submitit.SlurmExecutor(folder=self.folder / "%j", max_num_timeout=0)
         cpus = self.options.cpus_per_task or max(
             runner.settings.mpi_ranks,
-            max((runner.engine(n).profile.threads for n in runner._engines), default=1))
+            runner.max_threads())
         params: dict[str, Any] = dict(time=self.options.time_min, cpus_per_task=cpus,
                                       ntasks_per_node=1, nodes=1, job_name=self.options.job_name,
                                       array_parallelism=self.parallelism)

@@ -1,4 +1,5 @@
-"""How this machine launches each engine: configuration, not code (STYLE.md habit 2).
+"""How this machine launches each engine: configuration, not code (what differs between machines is
+configuration).
 
 Defaults are detected; a TOML file overrides them::
 

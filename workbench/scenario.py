@@ -15,6 +15,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
 from own_solver import strict_json
+from own_solver.damping import damping_law_conflict
+from own_solver.loads import piecewise_linear
+from own_solver.materials import sphere_inertia, sphere_mass
 
 from .errors import InputError
 
@@ -116,11 +119,11 @@ class Sphere:
 
     @property
     def mass_kg(self) -> float:
-        return 4.0 / 3.0 * math.pi * self.radius_m**3 * self.density_kg_m3
+        return float(sphere_mass(self.radius_m, self.density_kg_m3))
 
     @property
     def inertia_kg_m2(self) -> float:
-        return 0.4 * self.mass_kg * self.radius_m**2
+        return float(sphere_inertia(self.mass_kg, self.radius_m))
 
 
 @dataclass(frozen=True)
@@ -148,7 +151,7 @@ class ContactLaw:
 
     Hertz: F_n = 4/3 E* sqrt(R*) delta^(3/2), Mindlin k_t = 8 G* sqrt(R* delta).
     Hooke: F_n = k_n delta with ``normal_stiffness_N_m``, k_t = k_n.
-    Damping from ``restitution`` by ``damping_law`` (DESIGN.md): ``standard`` uses
+    Damping from ``restitution`` by ``damping_law`` (docs/contracts.md): ``standard`` uses
     zeta(e) = -ln e / sqrt(pi^2 + ln^2 e); ``clamp_corrected`` the zeta* that makes a clamped
     contact rebound with exactly e. ``tension_at_separation`` lets the damping force pull.
     """
@@ -175,11 +178,10 @@ class ContactLaw:
                 raise InputError("normal_stiffness_N_m", None,
                                  "a positive number (required by normal_model=hooke)")
             _positive("normal_stiffness_N_m", self.normal_stiffness_N_m)
-        if self.damping_law == "clamp_corrected" and self.tension_at_separation:
+        conflict = damping_law_conflict(self.damping_law, self.tension_at_separation)
+        if conflict:
             raise InputError("damping_law", self.damping_law,
-                             "'standard' when tension_at_separation=true (clamp_corrected "
-                             "corrects for a clamped force, so it needs "
-                             "tension_at_separation=false)")
+                             "'standard' when tension_at_separation=true", conflict)
 
 
 @dataclass(frozen=True)
@@ -244,14 +246,8 @@ class Load:
         object.__setattr__(self, "forces_N", forces)
 
     def magnitude_N(self, t_s: float) -> float:
-        times, forces = self.times_s, self.forces_N
-        if len(times) == 1 or t_s <= times[0]:
-            return forces[0]
-        for k in range(1, len(times)):
-            if t_s <= times[k] or k == len(times) - 1:
-                slope = (forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
-                return forces[k - 1] + slope * (t_s - times[k - 1])
-        raise AssertionError("unreachable")
+        """F(t) (own_solver.loads.piecewise_linear, the one definition every engine is given)."""
+        return float(piecewise_linear(self.times_s, self.forces_N, len(self.times_s), t_s))
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""The critical time step of a scenario: own_solver's (DESIGN.md "dt_s"), the one implementation.
+"""The critical time step of a scenario: own_solver's (docs/contracts.md "dt_s"), the one
+implementation.
 
 The scenario is translated into an own_solver model (:func:`workbench.scenario.to_model`) and
 :func:`own_solver.timestep.critical_time_step` bounds every mode — normal, tangential–rotational

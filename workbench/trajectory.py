@@ -1,4 +1,4 @@
-"""Trajectory tables: tidy pandas DataFrames in SI with fixed column names (DESIGN.md).
+"""Trajectory tables: tidy pandas DataFrames in SI with fixed column names (docs/contracts.md).
 
 Every engine adapter's ``read`` returns a :class:`Trajectory`; observables are computed from these
 tables by the same code for every engine. Stored as Parquet with a schema version in the metadata.

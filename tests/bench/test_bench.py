@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from workbench.bench import loop_and_output_time
 from workbench.engines import ENGINE_NAMES
+from workbench.engines.logs import loop_and_output_time
 
 FIELDS = {"engine", "n_particles", "steps", "startup_s", "wall_s", "particle_steps_per_s"}
 N, STEPS = 27, 200

@@ -20,6 +20,7 @@ from comparisons import observables as obs
 from workbench import damping
 from workbench.cases import get_case
 from workbench.cases.base import contact_constants
+from workbench.engines.base import ModelChoice
 from workbench.trajectory import Trajectory
 
 IMPACT = get_case("elastic_impact")
@@ -240,22 +241,35 @@ def test_beam_observables_of_a_synthetic_quasi_static_run():
                         ("tip_deflection_m", "theory:euler-bernoulli", "pass")]
 
 
-def test_beam_break_in_the_middle_fails_the_index_and_yade_is_not_comparable():
+FORCE_ONLY = {"bond_failure": ModelChoice(
+    "force_only", "these bonds break on normal and shear force only, never by bending moment")}
+ADDITIVE = {"bond_failure": ModelChoice("additive", "an additive break criterion")}
+POTYONDY_CUNDALL = {"bond_failure": ModelChoice("potyondy_cundall", "separate σ and τ")}
+
+
+def test_beam_break_in_the_middle_fails_the_index_and_force_only_bonds_are_not_comparable():
+    """Which observables an engine's declared bond model can reproduce is decided by the
+    model, never by the engine's name."""
     p, scenario, traj, _ = beam_synthetic({}, broken_index=4)
     measured = BEAM.observe(traj, scenario, p)
     assert measured["broken_bond_index"] == 4.0
-    by = {c.observable: c for c in BEAM.checks(p, measured, "own")}
-    assert by["broken_bond_index"].verdict == "fail"
-    yade = {c.observable: c for c in BEAM.checks(p, measured, "yade")}
-    assert yade["broken_bond_index"].verdict == "not-comparable"
-    assert "bending moment" in yade["break_load_N"].reason
+    for models in ({}, POTYONDY_CUNDALL):
+        by = {c.observable: c for c in BEAM.checks(p, measured, "own", models=models)}
+        assert by["broken_bond_index"].verdict == "fail"
+    force_only = {c.observable: c for c in BEAM.checks(p, measured, "any", models=FORCE_ONLY)}
+    assert force_only["broken_bond_index"].verdict == "not-comparable"
+    assert "bending moment" in force_only["break_load_N"].reason
+    additive = {c.observable: c for c in BEAM.checks(p, measured, "any", models=ADDITIVE)}
+    assert additive["break_load_N"].verdict == "not-comparable"
+    assert "the additive criterion predicts" in additive["break_load_N"].reason
+    assert additive["broken_bond_index"].verdict == "fail"  # the root still breaks first
 
 
 def test_beam_tension_index_is_not_compared():
     p, scenario, traj, _ = beam_synthetic({"load_mode": "tension"}, broken_index=7)
     measured = BEAM.observe(traj, scenario, p)
-    by = {c.observable: c for c in BEAM.checks(p, measured, "lammps")}
-    assert by["broken_bond_index"].verdict == "not-comparable"
+    by = {c.observable: c for c in BEAM.checks(p, measured, "any", models=ADDITIVE)}
+    assert by["broken_bond_index"].verdict == "not-comparable"  # ties: theory has no index
     assert by["break_load_N"].verdict == "pass" and by["tip_deflection_m"].verdict == "pass"
 
 

@@ -26,10 +26,23 @@ def raises_for(case, overrides, field):
 
 
 # --- registry -----------------------------------------------------------------------------
-def test_registry_lists_the_four_design_cases_then_settling_in_a_fixed_order():
-    assert list(CASES) == ["elastic_impact", "restitution_drop", "friction_slope",
-                           "bonded_beam_break", "settling"]
-    assert [c.name for c in all_cases()] == list(CASES)
+def test_registry_finds_every_case_module_and_keeps_the_design_order():
+    """Cases are found automatically (a new case is one module); the four benchmarks of the
+    contract come first in their order and settling after them."""
+    names = list(CASES)
+    design = ["elastic_impact", "restitution_drop", "friction_slope", "bonded_beam_break",
+              "settling"]
+    assert [n for n in names if n in design] == design
+    assert [c.name for c in all_cases()] == names
+    assert [c.order for c in all_cases()] == sorted(c.order for c in all_cases())
+
+
+def test_every_case_declares_its_notes_tolerances_and_sweeps_as_data():
+    for case in all_cases():
+        assert case.notes.physics, case.name
+        assert set(case.tolerances) >= {o.name for o in case.observables}, case.name
+        for overrides in case.teaching_sweeps():
+            case.resolve(overrides)  # every sweep point is a valid variant
 
 
 def test_unknown_case_name_suggests_the_closest():
@@ -53,8 +66,9 @@ def test_every_case_has_every_common_parameter_and_the_design_observables():
     for case in all_cases():
         names = [p.name for p in case.parameters]
         assert set(COMMON_PARAMETER_NAMES) <= set(names)
-        assert [o.name for o in case.observables] == expected[case.name]
-        assert set(case.tolerances) == set(expected[case.name])
+        if case.name in expected:
+            assert [o.name for o in case.observables] == expected[case.name]
+            assert set(case.tolerances) == set(expected[case.name])
 
 
 # --- parsing ------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""The references against the numbers printed in physics.md (and engines.md §3.3)."""
+"""The references against the numbers printed in docs/theory.md (and
+docs/engines.md#friction-slope)."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ def sphere_mass(r, rho):
     return 4.0 / 3.0 * math.pi * r**3 * rho
 
 
-# physics.md §1.1: (E, nu, rho, R, geometry, v_rel) -> (delta_max um, F_max kN, t_c us)
+# docs/theory.md#chung-and-ooi-normal-impact-numbers: (E, nu, rho, R, geometry, v_rel) ->
+# (delta_max um, F_max kN, t_c us)
 CHUNG = {
     "T1 glass": ((4.8e10, 0.20, 2800, 0.01, "pair", 20.0), (274.11, 10.697, 40.34)),
     "T1 limestone": ((2.0e10, 0.25, 2500, 0.01, "pair", 20.0), (368.30, 7.108, 54.20)),
@@ -65,7 +67,8 @@ def test_hooke_elastic_closed_forms():
     assert imp.max_normal_force_N == pytest.approx(1e5 / w0)
 
 
-# physics.md §2.2: t_c(e)/t_c(1) for Hertz with the sqrt(5/6) law, tension allowed
+# docs/theory.md#hertz-with-the-tangent-stiffness-dashpot: t_c(e)/t_c(1) for Hertz with the
+# sqrt(5/6) law, tension allowed
 TC_RATIO = {0.2: 1.2959, 0.4: 1.1342, 0.5: 1.0934, 0.6: 1.0640, 0.8: 1.0247, 0.9: 1.0111,
             0.98: 1.0020}
 # ... and clamped (overlap zero crossing), e = 0.2, 0.4, 0.5, 0.6, 0.8
@@ -84,7 +87,8 @@ def test_clamped_hertz_contact_time_ratio_table(e):
     zeta = damping.zeta_standard(e)
     s = th.scaled_contact("hertz", zeta, True)
     assert s.contact_time / th.HERTZ_TC_CONSTANT == pytest.approx(TC_RATIO_CLAMPED[e], abs=6e-5)
-    # Hertz clamped = linear dashpot clamped (the phase-plane equivalence of physics.md §2.2)
+    # Hertz clamped = linear dashpot clamped (the phase-plane equivalence of
+    # docs/theory.md#hertz-with-the-tangent-stiffness-dashpot)
     assert s.restitution == pytest.approx(damping.clamped_restitution(zeta), abs=1e-9)
 
 
@@ -118,7 +122,8 @@ def test_clamp_corrected_hertz_rebounds_with_e_even_overdamped():
         assert s.restitution == pytest.approx(e, abs=1e-9)
 
 
-# physics.md §2.1: (input e) -> (t_c sqrt(k/m*) with tension, t_sep sqrt(k/m*) clamped)
+# docs/theory.md#the-linear-spring-dashpot: (input e) -> (t_c sqrt(k/m*) with tension, t_sep
+# sqrt(k/m*) clamped)
 LSD = {0.1: (3.895, 2.327), 0.3: (3.364, 2.581), 0.5: (3.217, 2.772), 0.7: (3.162, 2.934),
        0.9: (3.143, 3.076)}
 
@@ -173,7 +178,7 @@ def test_a_drop_gravity_holds_on_the_wall_is_not_comparable_and_says_why():
         assert not ref.valid and "stays on the wall" in ref.reason
 
 
-# engines.md §3.3 / physics.md §4.1
+# docs/engines.md#friction-slope / docs/theory.md#sphere-on-an-incline
 def test_incline_rolling_sliding_and_rolling_resistance():
     roll = th.incline(30.0, 0.5, 0.0, 9.81, 0.01)
     assert roll.regime == "rolling"
@@ -270,11 +275,18 @@ def test_beam_deflection_references():
         9 * hold_t * 0.02 / (1e9 * math.pi * 1e-4))
 
 
-def test_lammps_additive_criterion_is_quoted_in_its_not_comparable_reason():
+def test_the_additive_criterion_is_quoted_in_its_not_comparable_reason():
+    """The engines' declared bond models (their adapters' ``models``) decide what the case
+    compares: LAMMPS BPM's additive criterion with its predicted load, YADE's force-only bonds
+    on both break observables, own_solver's Potyondy-Cundall bonds on none."""
+    from workbench.engines import get_engine
+
     case = get_case("bonded_beam_break")
-    reasons = case.engine_differences({}, "lammps")
+    models = {name: get_engine(name).models for name in ("own", "yade", "lammps")}
+    reasons = case.model_differences({}, models["lammps"])
     expected = 1 / (1 / (1e6 * math.pi * 1e-4) + 1 / case.theory({})["break_load_N"].value)
     assert f"{expected:.6g} N" in reasons["break_load_N"]
-    assert set(case.engine_differences({}, "yade")) == {"break_load_N", "broken_bond_index"}
-    assert case.engine_differences({"load_mode": "tension"}, "lammps") == {}
-    assert case.engine_differences({}, "own") == {}
+    assert set(case.model_differences({}, models["yade"])) == {"break_load_N",
+                                                                 "broken_bond_index"}
+    assert case.model_differences({"load_mode": "tension"}, models["lammps"]) == {}
+    assert case.model_differences({}, models["own"]) == {}

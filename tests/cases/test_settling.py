@@ -22,6 +22,7 @@ from workbench.cases.settling import (
     settling_observables,
     volume_in_box,
 )
+from workbench.declarations import declarations
 from workbench.engines import get_engine
 from workbench.errors import InputError
 from workbench.trajectory import Trajectory, mechanical_energy
@@ -32,12 +33,13 @@ R = 0.001
 
 # --- registry, parameters, validation ------------------------------------------------------
 def test_registered_after_the_four_design_cases():
-    assert [c.name for c in all_cases()][-1] == "settling"
-    assert [c.name for c in all_cases()][:4] == ["elastic_impact", "restitution_drop",
-                                                  "friction_slope", "bonded_beam_break"]
+    names = [c.name for c in all_cases()]
+    assert names[:4] == ["elastic_impact", "restitution_drop", "friction_slope",
+                         "bonded_beam_break"]
+    assert names.index("settling") > 3
 
 
-def test_defaults_are_the_engines_md_throughput_setup():
+def test_defaults_are_the_documented_throughput_setup():
     p = CASE.resolve({})
     assert (p["n_particles"], p["radius_m"], p["density_kg_m3"], p["youngs_modulus_Pa"],
             p["poisson_ratio"], p["restitution"], p["friction"], p["normal_model"],
@@ -273,8 +275,10 @@ def test_single_sphere_curves_are_not_compared(tmp_path):
         (run_dir / "scenario.json").write_text(json.dumps(sc.to_dict()))
         _bed_trajectory(sc, scale * 2 * R / 0.0022).write(run_dir)
         runs.append({"case": "settling", "variant": "default", "engine": engine,
-                     "status": "ok", "observables": {}, "run_dir": str(run_dir)})
-    rows = curve_checks({"runs": runs, "checks": []}, tmp_path)
+                     "status": "ok", "observables": {}, "run_dir": str(run_dir),
+                     "params": {"n_particles": 27}})
+    cases = declarations(runs, {("settling", "default"): sc})
+    rows = curve_checks({"runs": runs, "checks": [], "cases": cases}, tmp_path)
     assert rows
     assert all(r["verdict"] == "not-comparable" and "chaotic" in r["reason"] for r in rows)
 

@@ -133,6 +133,48 @@ NATIVE = {"own": {"E_star_Pa": E_STAR, "dt_s": DT},
           "lammps": {"E_wall": 2 * E, "dt": DT}}
 
 
+ENGINES = [{"name": name, "version": version, "style": {"color": color, "linestyle": ls},
+            "models": {}} for name, version, color, ls in (
+    ("own", "0.1.0", "black", "-"), ("liggghts", "3.8.0", "tab:blue", "--"),
+    ("yade", "2023.02a", "tab:orange", "-."), ("lammps", "22 Jul 2025", "tab:green", ":"))]
+
+
+def declarations(slope_acceleration: float) -> list[dict]:
+    """What the cases would declare for these runs (comparisons.declarations), written out."""
+    from comparisons.declarations import (
+        CaseDeclaration,
+        Curve,
+        Focus,
+        Notes,
+        SweepDeclaration,
+        VariantDeclaration,
+    )
+
+    overlap = np.linspace(0.0, 1.05 * DELTA_MAX, 50)
+    up = (0.0, 0.0, 1.0)
+    impact = CaseDeclaration("elastic_impact", "impact", Notes("A sphere hits a wall.", "F_max"),
+                             (VariantDeclaration("default", Focus(1, up, up, wall_id=-1), (
+                                 Curve("force-overlap", "theory (elastic)", overlap,
+                                       K_HERTZ * overlap**1.5, "theory: Hertz"),)),))
+    e = np.linspace(0.2, 0.8, 25)
+    drop = CaseDeclaration("restitution_drop", "drop", Notes("A sphere is dropped."), (), (
+        SweepDeclaration("restitution", "restitution_measured",
+                         {"drop_height_m": 0.05, "damping_law": "clamp_corrected"},
+                         "e_in (requested restitution)", "e_out (measured)",
+                         (Curve("sweep", "identity e_out = e_in", e, e, "grey: identity",
+                                "identity"),)),))
+    t = np.linspace(0.0, 0.2, 20)
+    slope = CaseDeclaration("friction_slope", "slope", Notes("A sphere rolls."), (
+        VariantDeclaration("default", Focus(1, up, (1.0, 0.0, 0.0), wall_id=-1), (
+            Curve("velocity-time", "theory", t, slope_acceleration * t, "theory: v = a t"),)),))
+    loads = np.linspace(0.0, 2.0, 10)
+    beam = CaseDeclaration("bonded_beam_break", "beam", Notes("A chain is bent."), (
+        VariantDeclaration("default", Focus(3, (0.0, 1.0, 0.0), (0.0, 1.0, 0.0)), (
+            Curve("load-deflection", "theory (static, linear)", loads / 2000.0, loads,
+                  "theory: δ = P/2000 N/m"),)),))
+    return [d.to_dict() for d in (impact, drop, slope, beam)]
+
+
 def build_results(out: Path, *, with_yade: bool = True, disagree: bool = False,
                   yade_scale: float = 1.05) -> dict:
     """Write the synthetic results directory and summary.json; return the summary."""
@@ -238,7 +280,8 @@ def build_results(out: Path, *, with_yade: bool = True, disagree: bool = False,
         checks.append(theory_row("bonded_beam_break", "default", eng, "broken_bond_index", 0.0,
                                  0.0, 0.5, "abs", valid=eng != "yade",
                                  why=YADE_NOT_COMPARABLE if eng == "yade" else ""))
-    summary = {"schema_version": 1, "runs": runs, "checks": checks}
+    summary = {"schema_version": 1, "runs": runs, "checks": checks,
+               "cases": declarations(a), "engines": ENGINES}
     from workbench.store import atomic_write_json
 
     atomic_write_json(out / "summary.json", json.loads(json.dumps(summary, default=str)

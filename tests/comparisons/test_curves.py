@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from comparisons.checks import CHECK_FIELDS
-from comparisons.curves import curve_checks, curve_error, run_series, scenario_geometry
+from comparisons.curves import curve_checks, curve_error, run_series
+from comparisons.declarations import Focus
 
 
 def test_a_scaled_curve_has_the_scale_as_both_errors():
@@ -110,13 +111,6 @@ def _scenario(**kw):
     return base
 
 
-def test_on_a_slope_the_velocity_is_taken_down_the_slope():
-    g = _scenario(walls=[{"id": -1, "point_m": [0, 0, 0], "normal": [0, 0, 1],
-                          "material": "m"}], gravity_m_s2=[4.9, 0, -8.5])
-    geom = scenario_geometry(g)
-    assert np.allclose(geom.force_dir, [0, 0, 1]) and np.allclose(geom.velocity_dir, [1, 0, 0])
-
-
 def test_a_sphere_pair_measures_overlap_from_both_positions():
     import pandas as pd
 
@@ -133,19 +127,33 @@ def test_a_sphere_pair_measures_overlap_from_both_positions():
             rows.append({"t_s": t[k], "id": i, "x_m": 0.0, "y_m": 0.0, "z_m": z[k],
                          "vx_m_s": 0.0, "vy_m_s": 0.0, "vz_m_s": 0.0, "fx_N": 0.0, "fy_N": 0.0,
                          "fz_N": 0.0})
-    series = {s.name: s for s in run_series(pd.DataFrame(rows), sc)}
+    up = (0.0, 0.0, 1.0)
+    series = {s.name: s for s in run_series(pd.DataFrame(rows), sc, Focus(1, up, up,
+                                                                         partner_id=2))}
     assert np.allclose(series["curve:overlap_m(t)"].y, [0.0, 0.001, 0.0])
     assert "curve:fz_N(t)" in series
 
 
-def test_a_loaded_chain_follows_the_loaded_tip_and_has_no_overlap_curve(results):
-    from comparisons.curves import read_scenario
+def test_a_variant_without_a_declared_focus_gets_no_curve_rows(results):
+    """comparisons draws and compares only what the case declares: no focus, no curves."""
+    out, summary = results
+    for case in summary["cases"]:
+        if case["name"] == "elastic_impact":
+            case["variants"][0]["focus"] = None
+    rows = curve_checks(summary, out)
+    assert not any(r["case"] == "elastic_impact" for r in rows)
+    assert any(r["case"] == "bonded_beam_break" for r in rows)
 
-    out, _ = results
-    sc = read_scenario(out / "runs" / "bonded_beam_break-own-default-ghi")
-    geom = scenario_geometry(sc)
-    assert geom.sphere["id"] == 3 and np.allclose(geom.force_dir, [0, 1, 0])
-    assert geom.partner_kind is None
+
+def test_a_focus_declared_not_comparable_gives_not_comparable_rows_with_its_reason(results):
+    out, summary = results
+    for case in summary["cases"]:
+        if case["name"] == "elastic_impact":
+            case["variants"][0]["focus"]["not_comparable"] = "a chaotic bed"
+    rows = [r for r in curve_checks(summary, out) if r["case"] == "elastic_impact"
+            and r["engine"] != "lammps" and "lammps" not in r["reference_kind"]]
+    assert rows and all(r["verdict"] == "not-comparable" and r["reason"] == "a chaotic bed"
+                        for r in rows)
 
 
 def test_a_single_sample_offset_at_a_discontinuity_passes_but_a_two_percent_curve_fails():

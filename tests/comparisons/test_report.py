@@ -15,8 +15,9 @@ from pathlib import Path
 import pytest
 from synthetic_results import F_MAX, build_results
 
+from comparisons.declarations import find_sweeps
 from comparisons.report import complete_summary, junit_xml, strict, write_reports
-from comparisons.report_html import find_sweeps, html_report
+from comparisons.report_html import html_report
 
 
 def _no_constants(name):
@@ -191,18 +192,6 @@ def test_find_sweeps_groups_variants_that_differ_in_one_parameter(results):
     two = [{"variant": "a", "params": {"p": 1, "q": 1}}, {"variant": "b",
                                                            "params": {"p": 2, "q": 2}}]
     assert find_sweeps(two) == []  # differ in two parameters: not a sweep
-
-
-def test_the_clamped_curve_matches_the_workbench_damping_law():
-    from comparisons.theory_curves import clamped_restitution, zeta_standard
-    from workbench import damping
-
-    for e in (0.2, 0.5, 0.9):
-        z = zeta_standard(e)
-        assert z == pytest.approx(damping.zeta_standard(e), rel=1e-12)
-        assert clamped_restitution(z) == pytest.approx(damping.clamped_restitution(z),
-                                                       rel=1e-10)
-    assert clamped_restitution(zeta_standard(0.5)) == pytest.approx(0.5503, abs=1e-4)
 
 
 def test_the_report_command_writes_every_format(results, cli):

@@ -1,5 +1,18 @@
-"""LIGGGHTS-PUBLIC 3.8 adapter: rendering, support decisions, native parameters, error paths,
-and real-engine physics against closed forms (physics.md §1, §2, §4).
+"""LIGGGHTS-PUBLIC 3.8 adapter: what is specific to this engine.
+
+Pure tests: the plan (support decisions, native parameters: the wall type of a rigid or finite
+wall, the damping handed over per law, Hooke's per-type-pair damping), rendering and its golden
+inputs, version detection, error markers, parsing. Real-engine tests: what the conformance suite
+(tests/test_conformance.py) does not check — the wall type LIGGGHTS mixes for a finite wall, the
+closer tolerances docs/engines.md quotes for an elastic impact on a rigid wall (t_c within 1e-4,
+rebound 1.0000), equal and opposite pair forces, the Hooke damping law at zero gravity (down to
+an overdamped clamped contact, which LIGGGHTS can express), the clamped restitution 0.4333 of
+docs/engines.md#clamped-restitution-check, contact-only forces (a resting sphere reports m g, a
+load is not in the force), fixed spheres, the output's step 0 and last step, and the error paths.
+Each physics reference is the cases' own (``Case.theory`` and ``Case.tolerance_for``, or
+workbench/cases/theory.py). The physics of the default suite on this engine — Hertz impacts,
+restitution in the three damping arms, the incline, a time step above the critical one — and its
+agreement with the other engines live in the conformance suite.
 
 Real-engine tests are marked ``engine``; LIGGGHTS is installed here, so they must run, not skip.
 Regenerate the golden inputs with ``WORKBENCH_REGEN_GOLDEN=1``.
@@ -9,27 +22,36 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import jinja2
 import numpy as np
 import pytest
 from golden_compare import check_golden
 
+from comparisons.checks import Reference, Tolerance, compare
 from workbench import damping
+from workbench.cases import get_case
+from workbench.cases import theory as th
+from workbench.cases.base import contact_constants
 from workbench.engines import get_engine
-from workbench.engines.base import STDOUT_FILE, RunRecord
+from workbench.engines.base import Unsupported
 from workbench.engines.liggghts import (
     DUMP_FILE,
     FINAL_DUMP_FILE,
+    LOG_FILE,
     RIGID_WALL_FACTOR,
     LiggghtsEngine,
+    LiggghtsPlan,
     _environment,
-    _load_expression,
     num,
     parse_dump,
 )
+from workbench.engines.process import STDOUT_FILE, RunRecord
+from workbench.engines.sanity import check_trajectory
 from workbench.errors import EngineRunError, ParseError, UnstableRun
 from workbench.scenario import (
     Bond,
@@ -44,11 +66,14 @@ from workbench.scenario import (
 )
 
 GOLDEN = Path(__file__).parent / "golden" / "liggghts"
-HERTZ_TC = 2.86827  # 2 (15/16)^(2/5) int_0^1 dx / sqrt(1 - x^(5/2))  (physics.md §1)
 
 E, NU, R, RHO = 7.0e10, 0.28, 0.004, 2700.0
 MASS = 4.0 / 3.0 * math.pi * R**3 * RHO
 TIMINGS: dict[str, float] = {}
+#: The impact of the pure tests and of a golden input: 1 m/s along -z onto the plane z = 0 from
+#: a gap of R/1000, dt = t_c/200 and 1.6 t_c + gap/v of the elastic Hertz impact on a rigid wall
+#: (fixed numbers: the golden file holds them).
+GAP, DT_S, DURATION_S = 1e-3 * R, 1.066126518546366e-07, 3.8116048593483714e-05
 
 
 # --- scenario builders -----------------------------------------------------------------------
@@ -56,95 +81,60 @@ def materials(wall_E=math.inf, wall_nu=NU, sphere_E=E):
     return (Material("sphere", sphere_E, NU), Material("wall", wall_E, wall_nu))
 
 
-def hertz_theory(e_star, r_star, m_star, v):
-    """delta_max, F_max and t_c of an elastic Hertz impact at relative normal speed v."""
-    d_max = (15.0 * m_star * v**2 / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
-    f_max = 4.0 / 3.0 * e_star * math.sqrt(r_star) * d_max**1.5
-    t_c = HERTZ_TC * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
-    return d_max, f_max, t_c
+def wall_impact(contact=None, *, wall_E=math.inf, output_every=1):
+    return Scenario("wall_impact",
+                    spheres=(Sphere(1, (0.0, 0.0, R + GAP), R, RHO, "sphere",
+                                    velocity_m_s=(0.0, 0.0, -1.0)),),
+                    materials=materials(wall_E), contact=contact or ContactLaw(), dt_s=DT_S,
+                    duration_s=DURATION_S, output_every=output_every,
+                    walls=(Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),))
 
 
-def wall_impact(contact=None, *, v=1.0, wall_E=math.inf, steps_per_tc=200, output_every=1,
-                gravity=(0.0, 0.0, 0.0)):
-    contact = contact or ContactLaw()
-    e_star = 1.0 / ((1 - NU**2) / E + (0.0 if math.isinf(wall_E) else (1 - NU**2) / wall_E))
-    if contact.normal_model == "hertz":
-        t_c = hertz_theory(e_star, R, MASS, v)[2]
-    else:
-        t_c = math.pi * math.sqrt(MASS / contact.normal_stiffness_N_m)
-    gap = 1e-3 * R
-    dt = t_c / steps_per_tc
-    sc = Scenario("wall_impact",
-                  spheres=(Sphere(1, (0.0, 0.0, R + gap), R, RHO, "sphere",
-                                  velocity_m_s=(0.0, 0.0, -v)),),
-                  materials=materials(wall_E), contact=contact, dt_s=dt,
-                  duration_s=1.6 * t_c + gap / v, output_every=output_every,
-                  walls=(Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),),
-                  gravity_m_s2=gravity)
-    return sc, e_star, t_c
+def pair():
+    return Scenario("pair", spheres=(Sphere(1, (-R - GAP, 0.0, 0.0), R, RHO, "sphere",
+                                            velocity_m_s=(0.5, 0.0, 0.0)),
+                                     Sphere(2, (R + GAP, 0.0, 0.0), R, RHO, "sphere",
+                                            velocity_m_s=(-0.5, 0.0, 0.0))),
+                    materials=materials(), contact=ContactLaw(), dt_s=DT_S,
+                    duration_s=DURATION_S)
 
 
-def pair_impact(v=0.5, steps_per_tc=200):
-    e_star = E / (2 * (1 - NU**2))
-    t_c = hertz_theory(e_star, R / 2, MASS / 2, 2 * v)[2]
-    gap = 1e-3 * R
-    sc = Scenario("pair_impact",
-                  spheres=(Sphere(1, (-R - gap, 0.0, 0.0), R, RHO, "sphere",
-                                  velocity_m_s=(v, 0.0, 0.0)),
-                           Sphere(2, (R + gap, 0.0, 0.0), R, RHO, "sphere",
-                                  velocity_m_s=(-v, 0.0, 0.0))),
-                  materials=materials(), contact=ContactLaw(), dt_s=t_c / steps_per_tc,
-                  duration_s=1.6 * t_c + gap / v)
-    return sc, e_star, t_c
-
-
-def static_overlap(weight_N, e_star=E / (1 - NU**2), r_star=R):
-    return (weight_N / (4.0 / 3.0 * e_star * math.sqrt(r_star))) ** (2.0 / 3.0)
-
-
-def slope(theta_deg, friction, rolling_friction=0.0, g=9.81, duration=0.02):
-    th = math.radians(theta_deg)
-    gravity = (g * math.sin(th), 0.0, -g * math.cos(th))
-    delta0 = static_overlap(MASS * g * math.cos(th))
-    contact = ContactLaw(restitution=0.5, friction=friction, rolling_friction=rolling_friction)
-    return Scenario("slope", spheres=(Sphere(1, (0.0, 0.0, R - delta0), R, RHO, "sphere"),),
-                    materials=materials(), contact=contact, dt_s=1e-6, duration_s=duration,
-                    output_every=100,
-                    walls=(Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),),
-                    gravity_m_s2=gravity)
-
-
-# --- measuring -------------------------------------------------------------------------------
-def impact_observables(t, overlap, force, vn):
-    """Contact time between the interpolated zero crossings of the overlap, its maximum, the
-    maximum normal force and the rebound ratio (normal speeds at those crossings)."""
-    inside = np.flatnonzero(overlap > 0)
-    i0, i1 = inside[0], inside[-1]
-    ta = t[i0 - 1] - overlap[i0 - 1] * (t[i0] - t[i0 - 1]) / (overlap[i0] - overlap[i0 - 1])
-    tb = t[i1] - overlap[i1] * (t[i1 + 1] - t[i1]) / (overlap[i1 + 1] - overlap[i1])
-    va = np.interp(ta, t[i0 - 1: i0 + 1], vn[i0 - 1: i0 + 1])
-    vb = np.interp(tb, t[i1: i1 + 2], vn[i1: i1 + 2])
-    return {"t_c": tb - ta, "d_max": overlap.max(), "f_max": force.max(), "e": -vb / va}
-
-
+# --- running ---------------------------------------------------------------------------------
 def run(engine, scenario, tmp_path, label):
+    """render, run, read and the sanity stage (the runner's steps), timed."""
     bundle = engine.render(scenario)
     t0 = time.perf_counter()
     engine.run(bundle, tmp_path / label)
-    traj = engine.read(tmp_path / label)
+    traj = check_trajectory(engine.read(tmp_path / label), tmp_path / label, scenario,
+                            engine.name)
     TIMINGS[label] = time.perf_counter() - t0
     print(f"[liggghts timing] {label}: {TIMINGS[label]:.3f} s")
     return traj
 
 
-def wall_impact_result(engine, scenario, tmp_path, label):
-    p = run(engine, scenario, tmp_path, label).sphere(1)
-    return impact_observables(p["t_s"].to_numpy(), R - p["z_m"].to_numpy(),
-                              p["fz_N"].to_numpy(), p["vz_m_s"].to_numpy())
+def run_case(engine, tmp_path, case_name, overrides, label):
+    """A case variant run as the runner runs it: its scenario, trajectory and observables."""
+    case = get_case(case_name)
+    params = case.resolve(overrides)
+    scenario = case.build(params)
+    traj = run(engine, scenario, tmp_path, label)
+    return SimpleNamespace(case=case, params=params, scenario=scenario, traj=traj,
+                           observed=case.observe(traj, scenario, params))
 
 
-def rel(value, reference):
-    return value / reference - 1.0
+def assert_within(case, params, observed, references, tighter=None):
+    """Each observed value against its reference within the case's tolerance, or the ``tighter``
+    one given for it (the runner's comparison, comparisons.checks.compare)."""
+    for name, reference in references.items():
+        tolerance = (tighter or {}).get(name) or case.tolerance_for(name, params)
+        _, rel_error, verdict, why = compare(observed[name], reference, tolerance)
+        print(f"{case.name} {name}: {observed[name]!r} vs {reference.value!r} ({rel_error:.2e})")
+        assert verdict == "pass", (name, why)
+
+
+def assert_meets_theory(r, tighter=None):
+    """The case run ``r`` against its case's theory (:func:`assert_within`)."""
+    assert_within(r.case, r.params, r.observed, r.case.theory(r.params), tighter)
 
 
 @pytest.fixture(scope="module")
@@ -169,6 +159,61 @@ def test_registry_finds_the_adapter_and_its_capabilities():
     for cap in ("hertz", "hooke", "tangential-history", "rolling-epsd2", "walls-primitive",
                 "no-bonds"):
         assert cap in caps
+    # declared data: the report's line, MPI, no bond model (LIGGGHTS-PUBLIC runs no bonds)
+    assert eng.style == ("tab:blue", "--")
+    assert eng.mpi and eng.mpi_launcher(2)[-2:] == ["-np", "2"]
+    assert eng.models == {}
+
+
+def test_the_plan_holds_numbers_and_is_what_is_reported_and_rendered(engine):
+    sc = GOLDEN_CASES["hooke_loads_gravity_fixed"]()
+    p = engine.plan(sc)
+    assert isinstance(p, LiggghtsPlan) and p.scenario == sc
+    assert engine.native_parameters(sc) == dict(p.native)
+    assert engine.render_plan(p).files == engine.render(sc).files
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.kn = 1.0
+
+    def numbers_only(value):  # SI numbers, words and flags; never formatted numbers
+        if isinstance(value, str):
+            assert not re.fullmatch(r"[-+.0-9eE]+", value), value
+        elif dataclasses.is_dataclass(value) and not isinstance(value, type):
+            for f in dataclasses.fields(value):
+                if f.name != "scenario":
+                    numbers_only(getattr(value, f.name))
+        elif isinstance(value, tuple | list):
+            for v in value:
+                numbers_only(v)
+        elif isinstance(value, dict):
+            for v in value.values():
+                numbers_only(v)
+        else:
+            assert value is None or isinstance(value, bool | int | float), value
+
+    numbers_only(p)
+    assert p.loads[0].first_N == 0.0 and p.loads[0].hinges == ((5000.0, 0.0), (-5000.0, 1e-4))
+    assert p.atoms[0].velocity_m_s == (0.0, 0.0, 0.0)  # fixed sphere: at rest
+    assert p.gravity == (9.81, (0.0, 0.0, -1.0))
+
+
+def test_the_plan_refuses_what_liggghts_cannot_run(engine):
+    sc = wall_impact()
+    with pytest.raises(Unsupported, match="no breakable bond model"):
+        engine.plan(dataclasses.replace(sc, spheres=sc.spheres + (
+            Sphere(2, (0.0, 0.0, 3 * R), R, RHO, "sphere"),), bonds=(Bond(1, 2),),
+            bond_material=BondMaterial(1e9, 0.3, 1e6, 1e6)))
+    too_long = dataclasses.replace(sc, duration_s=sc.dt_s * 2.0**31, force_dt=True)
+    support = engine.supports(too_long)  # base's supports: the plan, then the step limit
+    assert not support and "at most 2147483647 steps" in support.reason
+
+
+def test_stepping_time_is_the_log_loop_time_minus_output(engine, tmp_path):
+    assert engine.stepping_time(tmp_path)[0] is None
+    (tmp_path / LOG_FILE).write_text(
+        "Loop time of 2.5 on 1 procs for 100 steps with 1 atoms\n"
+        "Outpt time (%) = 0.5 (20)\n")
+    seconds, how = engine.stepping_time(tmp_path)
+    assert seconds == pytest.approx(2.0) and LOG_FILE in how
 
 
 def test_numbers_are_written_in_exact_shortest_form_and_strings_are_refused():
@@ -189,7 +234,7 @@ def test_templates_are_strict_about_undefined_values():
 
 def test_render_is_pure_and_carries_the_scenario(engine, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    sc, _, _ = wall_impact()
+    sc = wall_impact()
     bundle = engine.render(sc)
     assert list(tmp_path.iterdir()) == []
     assert set(bundle.files) == {"in.liggghts", "spheres.data", "scenario.json"}
@@ -202,7 +247,7 @@ def test_render_is_pure_and_carries_the_scenario(engine, tmp_path, monkeypatch):
 
 
 GOLDEN_CASES = {
-    "hertz_rigid_wall_clamped": lambda: wall_impact(ContactLaw(restitution=0.5))[0],
+    "hertz_rigid_wall_clamped": lambda: wall_impact(ContactLaw(restitution=0.5)),
     "hooke_loads_gravity_fixed": lambda: Scenario(
         "hooke_loads", spheres=(
             Sphere(1, (0.0, 0.0, 0.005), 0.005, 2500.0, "sphere", fixed=True),
@@ -235,16 +280,20 @@ def test_rendered_inputs_match_the_golden_files(engine, case):
         check_golden(bundle.files[name], folder / name)
 
 
-def test_a_load_is_the_scenario_magnitude_at_every_time():
+def test_a_load_is_the_scenario_magnitude_at_every_time(engine):
     load = Load(1, (0.0, 0.0, 1.0), (1e-3, 2e-3, 5e-3), (0.5, 2.0, 1.0))
-    expr = _load_expression(load)
+    sc = Scenario("load", spheres=(Sphere(1, (0.0, 0.0, 0.0), R, RHO, "sphere"),),
+                  materials=materials(), contact=ContactLaw(), dt_s=1e-6, duration_s=1e-5,
+                  loads=(load,))
+    text = engine.render(sc).files["in.liggghts"]
+    [expr] = re.findall(r"^variable +load1_N equal (.+)$", text, re.MULTILINE)
     for t in np.linspace(0.0, 8e-3, 81):
         value = eval(expr.replace("v_t", repr(float(t))))  # our own formula, numbers only
         assert value == pytest.approx(load.magnitude_N(float(t)), rel=1e-12, abs=1e-12)
 
 
 def test_rigid_wall_gets_a_wall_type_whose_mixing_is_exactly_rigid(engine):
-    sc, e_star, _ = wall_impact()
+    sc = wall_impact()
     npar = engine.native_parameters(sc)
     assert npar["youngsModulus_wall"] == RIGID_WALL_FACTOR * E
     assert npar["Yeff_sphere_wall"] == E / (1 - NU**2)
@@ -255,16 +304,17 @@ def test_rigid_wall_gets_a_wall_type_whose_mixing_is_exactly_rigid(engine):
 
 
 def test_finite_wall_material_is_given_as_is_and_mixed_by_liggghts(engine):
-    sc, e_star, _ = wall_impact(wall_E=2.1e11)
+    sc = wall_impact(wall_E=2.1e11)
+    e_star = th.contact_moduli(E, NU, 2.1e11, NU)[0]
     npar = engine.native_parameters(sc)
     assert npar["youngsModulus_wall"] == 2.1e11
     assert npar["Yeff_sphere_wall"] == pytest.approx(e_star, rel=1e-15)
 
 
 def test_hertz_restitution_handed_to_the_engine_follows_the_damping_law(engine):
-    std = wall_impact(ContactLaw(restitution=0.35, damping_law="standard"))[0]
+    std = wall_impact(ContactLaw(restitution=0.35, damping_law="standard"))
     assert engine.native_parameters(std)["coefficientRestitution"] == 0.35
-    cc = wall_impact(ContactLaw(restitution=0.5))[0]
+    cc = wall_impact(ContactLaw(restitution=0.5))
     zeta = damping.zeta_clamp_corrected(0.5)
     npar = engine.native_parameters(cc)
     assert npar["coefficientRestitution"] == pytest.approx(damping.restitution_standard(zeta))
@@ -278,7 +328,7 @@ def test_hertz_restitution_handed_to_the_engine_follows_the_damping_law(engine):
 def test_hooke_damping_is_two_zeta_sqrt_k_over_m_per_type_pair(engine):
     k = 1e5
     law = ContactLaw(normal_model="hooke", normal_stiffness_N_m=k, restitution=0.5)
-    sc = wall_impact(law)[0]
+    sc = wall_impact(law)
     npar = engine.native_parameters(sc)
     zeta = damping.zeta_clamp_corrected(0.5)
     assert npar["kn"] == k and npar["kt"] == k
@@ -289,7 +339,7 @@ def test_hooke_damping_is_two_zeta_sqrt_k_over_m_per_type_pair(engine):
 
 def test_hooke_can_express_an_overdamped_clamped_contact(engine):
     law = ContactLaw(normal_model="hooke", normal_stiffness_N_m=1e5, restitution=0.1)
-    assert engine.supports(wall_impact(law)[0])
+    assert engine.supports(wall_impact(law))
 
 
 @pytest.mark.parametrize("change, words", [
@@ -308,7 +358,7 @@ def test_hooke_can_express_an_overdamped_clamped_contact(engine):
      "0.05 < coefficientRestitution"),
 ])
 def test_what_liggghts_cannot_express_is_unsupported_with_the_reason(engine, change, words):
-    sc, _, _ = pair_impact()
+    sc = pair()
     sc = dataclasses.replace(sc, walls=(Wall(-1, (0.0, 0.0, -0.01), (0.0, 0.0, 1.0), "wall"),))
     sc = dataclasses.replace(sc, **change)
     support = engine.supports(sc)
@@ -374,8 +424,23 @@ def test_a_truncated_dump_is_a_parse_error(tmp_path):
         parse_dump(path, {})
 
 
+def test_read_parses_and_the_sanity_stage_judges(engine, tmp_path):
+    sc = wall_impact()
+    engine.render(sc).write(tmp_path)
+    header = ("ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS mm mm mm\n"
+              "0 1\n0 1\n0 1\nITEM: ATOMS id x y z vx vy vz omegax omegay omegaz "
+              "f_contact_force[1] f_contact_force[2] f_contact_force[3]\n")
+    rows = [header.format(step) + f"1 0 0 0.01 0 0 {v} 0 0 0 0 0 0\n"
+            for step, v in ((0, -1), (sc.n_steps, "nan"))]
+    (tmp_path / DUMP_FILE).write_text("".join(rows))
+    traj = engine.read(tmp_path)  # the tables as written, a non-finite speed included
+    assert traj.particles["vz_m_s"].isna().iloc[-1]
+    with pytest.raises(UnstableRun, match="non-finite"):
+        check_trajectory(traj, tmp_path, sc, engine.name)
+
+
 def test_output_that_stops_before_the_last_step_is_an_unstable_run(engine, tmp_path):
-    sc, _, _ = wall_impact()
+    sc = wall_impact()
     bundle = engine.render(sc)
     bundle.write(tmp_path)
     (tmp_path / DUMP_FILE).write_text(
@@ -388,154 +453,103 @@ def test_output_that_stops_before_the_last_step_is_an_unstable_run(engine, tmp_p
 
 
 # ============================================================================================
-# real engine
+# real engine: what the conformance suite does not check on LIGGGHTS
 # ============================================================================================
+E_STAR_RIGID = th.contact_moduli(E, NU, math.inf, NU)[0]
+E_STAR_PAIR = th.contact_moduli(E, NU, E, NU)[0]
+
+#: elastic_impact on the rigid wall: the suite's geometry=sphere_wall, and Hooke there (the suite
+#: runs the elastic Hooke impact between two spheres only).
+RIGID_WALL_IMPACTS = {
+    "hertz": {"geometry": "sphere_wall"},
+    "hooke": {"geometry": "sphere_wall", "normal_model": "hooke",
+              "normal_stiffness_N_m": "30000000.0"},
+}
+#: restitution_drop with Hooke at zero gravity (the suite runs Hooke restitution with gravity only).
+HOOKE_AT_ZERO_GRAVITY = {"normal_model": "hooke", "normal_stiffness_N_m": "60000000.0",
+                         "gravity_m_s2": "0.0", "drop_height_m": "0.0"}
+
+
 @pytest.mark.engine
 def test_the_installed_engine_reports_its_version(real_engine):
     assert real_engine.version().startswith("LIGGGHTS-PUBLIC 3.8")
 
 
 @pytest.mark.engine
-def test_hertz_sphere_on_rigid_wall_matches_hertz_theory(real_engine, tmp_path):
-    sc, e_star, t_c = wall_impact()
-    d_max, f_max, _ = hertz_theory(e_star, R, MASS, 1.0)
-    obs = wall_impact_result(real_engine, sc, tmp_path, "hertz_wall")
-    print(f"wall: t_c {rel(obs['t_c'], t_c):+.2e} d_max {rel(obs['d_max'], d_max):+.2e} "
-          f"F_max {rel(obs['f_max'], f_max):+.2e} e {obs['e']:.7f}")
-    assert abs(rel(obs["t_c"], t_c)) < 1e-4  # engines.md: 0.001 %
-    assert abs(rel(obs["d_max"], d_max)) < 5e-3
-    assert abs(rel(obs["f_max"], f_max)) < 5e-3
-    assert obs["e"] == pytest.approx(1.0, abs=1e-4)
+@pytest.mark.parametrize("model", sorted(RIGID_WALL_IMPACTS))
+def test_an_elastic_impact_on_a_rigid_wall_meets_the_closer_tolerances_of_engines_md(
+        real_engine, tmp_path, model):
+    # docs/engines.md#measured-agreement: every rebound ratio 1.00000, and the wall type of
+    # RIGID_WALL_FACTOR is exactly rigid: the Hertz t_c within 1e-4 (the case asks 1 %)
+    r = run_case(real_engine, tmp_path, "elastic_impact", RIGID_WALL_IMPACTS[model],
+                 f"rigid_wall_{model}")
+    tighter = {"rebound_ratio": Tolerance(1e-4, "abs")}
+    if model == "hertz":
+        tighter["contact_time_s"] = Tolerance(1e-4)
+    assert_meets_theory(r, tighter)
 
 
 @pytest.mark.engine
-def test_hertz_sphere_on_finite_wall_uses_the_mixed_modulus(real_engine, tmp_path):
-    sc, e_star, t_c = wall_impact(wall_E=E)  # same-material wall: E* = E / (2(1-nu^2))
-    d_max, f_max, _ = hertz_theory(e_star, R, MASS, 1.0)
-    obs = wall_impact_result(real_engine, sc, tmp_path, "hertz_finite_wall")
-    assert abs(rel(obs["t_c"], t_c)) < 1e-2
-    assert abs(rel(obs["d_max"], d_max)) < 5e-3
-    assert abs(rel(obs["f_max"], f_max)) < 5e-3
+def test_a_finite_wall_impact_uses_the_modulus_liggghts_mixes_for_the_wall_type(real_engine,
+                                                                                tmp_path):
+    case = get_case("elastic_impact")  # a wall of the sphere's material: E* = E / (2(1 - nu^2))
+    same = {"wall_youngs_modulus_Pa": case.defaults["youngs_modulus_Pa"],
+            "wall_poisson_ratio": case.defaults["poisson_ratio"]}
+    r = run_case(real_engine, tmp_path, "elastic_impact", {"geometry": "sphere_wall", **same},
+                 "finite_wall")
+    assert_meets_theory(r)
 
 
 @pytest.mark.engine
-def test_hertz_sphere_sphere_impact_matches_hertz_theory(real_engine, tmp_path):
-    sc, e_star, t_c = pair_impact(v=0.5)
-    d_max, f_max, _ = hertz_theory(e_star, R / 2, MASS / 2, 1.0)
-    traj = run(real_engine, sc, tmp_path, "hertz_pair")
-    a, b = traj.sphere(1), traj.sphere(2)
-    overlap = 2 * R - (b["x_m"].to_numpy() - a["x_m"].to_numpy())
-    vrel = b["vx_m_s"].to_numpy() - a["vx_m_s"].to_numpy()
-    obs = impact_observables(a["t_s"].to_numpy(), overlap, -a["fx_N"].to_numpy(), vrel)
-    print(f"pair: t_c {rel(obs['t_c'], t_c):+.2e} d_max {rel(obs['d_max'], d_max):+.2e} "
-          f"F_max {rel(obs['f_max'], f_max):+.2e}")
-    assert abs(rel(obs["t_c"], t_c)) < 1e-2
-    assert abs(rel(obs["d_max"], d_max)) < 5e-3
-    assert abs(rel(obs["f_max"], f_max)) < 5e-3
-    assert obs["e"] == pytest.approx(1.0, abs=1e-4)
-    # Newton's third law in the contact-only forces
-    np.testing.assert_allclose(a["fx_N"], -b["fx_N"], atol=1e-9 * f_max)
+def test_a_pair_impact_reports_equal_and_opposite_contact_forces(real_engine, tmp_path):
+    r = run_case(real_engine, tmp_path, "elastic_impact", {}, "pair")  # the suite's default
+    a, b = r.traj.sphere(1), r.traj.sphere(2)
+    assert (-a["fx_N"]).max() > 0.0
+    np.testing.assert_allclose(a["fx_N"], -b["fx_N"], rtol=0.0,
+                               atol=1e-9 * r.observed["max_normal_force_N"])
+    assert r.observed["rebound_ratio"] == pytest.approx(1.0, abs=1e-4)  # docs/engines.md
 
 
 @pytest.mark.engine
-@pytest.mark.parametrize("e, law, tension", [
-    (0.5, "clamp_corrected", False),
-    (0.8, "clamp_corrected", False),
-    (0.35, "standard", False),
-    (0.35, "standard", True),
-])
-def test_hertz_restitution_at_zero_gravity(real_engine, tmp_path, e, law, tension):
-    contact = ContactLaw(restitution=e, damping_law=law, tension_at_separation=tension)
-    sc, _, _ = wall_impact(contact)
-    expected = damping.expected_restitution(e, law, tension)
-    obs = wall_impact_result(real_engine, sc, tmp_path, f"hertz_e{e}_{law}_{tension}")
-    print(f"e={e} {law} tension={tension}: {obs['e']:.5f} vs {expected:.5f} "
-          f"({rel(obs['e'], expected):+.2e})")
-    assert abs(rel(obs["e"], expected)) < 5e-3
+@pytest.mark.parametrize("arm", [
+    {"restitution": "0.5"},
+    {"restitution": "0.1"},  # overdamped, zeta* > 1: LIGGGHTS's Hooke can express it
+    {"restitution": "0.5", "damping_law": "standard", "tension_at_separation": "true"},
+], ids=["clamp_corrected", "clamp_corrected_overdamped", "standard_tension"])
+def test_hooke_restitution_at_zero_gravity(real_engine, tmp_path, arm):
+    # the case's time step resolves the dashpot (Case.default_dt: finer for the overdamped one)
+    r = run_case(real_engine, tmp_path, "restitution_drop", {**HOOKE_AT_ZERO_GRAVITY, **arm},
+                 "hooke_" + "_".join(arm.values()))
+    assert_meets_theory(r)
+
+
+def clamped_restitution_check():
+    """restitution_drop in the set-up of docs/engines.md#clamped-restitution-check: R = 4 mm,
+    E = 70 GPa, nu = 0.28, e = 0.35 with the standard law and the force clamped, at zero gravity
+    from a gap of R/1000 at 1 m/s, dt = t_c/200 of the elastic impact."""
+    overrides = {"radius_m": R, "density_kg_m3": RHO, "youngs_modulus_Pa": E,
+                 "poisson_ratio": NU, "restitution": 0.35, "damping_law": "standard",
+                 "gravity_m_s2": 0.0, "drop_height_m": GAP, "velocity_m_s": 1.0}
+    c = contact_constants(get_case("restitution_drop").resolve(overrides), "sphere_wall")
+    elastic = th.hertz_impact(c.e_star, c.r_star, c.m_star, 1.0)
+    return {**overrides, "dt_s": elastic.contact_time_s / 200}
 
 
 @pytest.mark.engine
 def test_clamped_standard_matches_the_measured_reference_of_engines_md(real_engine, tmp_path):
-    # engines.md §7: E = 70 GPa, R = 4 mm, e = 0.35, dt = t_c/200, clamped -> 0.4333
-    sc, _, _ = wall_impact(ContactLaw(restitution=0.35, damping_law="standard"))
-    obs = wall_impact_result(real_engine, sc, tmp_path, "engines_md_0.4333")
-    assert obs["e"] == pytest.approx(0.4333, abs=1e-3)
-
-
-@pytest.mark.engine
-def test_hooke_elastic_contact_time_and_restitution(real_engine, tmp_path):
-    k = 1e5
-    sc, _, t_c = wall_impact(ContactLaw(normal_model="hooke", normal_stiffness_N_m=k))
-    obs = wall_impact_result(real_engine, sc, tmp_path, "hooke_elastic")
-    assert abs(rel(obs["t_c"], t_c)) < 1e-2
-    d_max = 1.0 * math.sqrt(MASS / k)
-    assert abs(rel(obs["d_max"], d_max)) < 5e-3
-    assert abs(rel(obs["f_max"], k * d_max)) < 5e-3
-    assert obs["e"] == pytest.approx(1.0, abs=1e-4)
-
-
-@pytest.mark.engine
-@pytest.mark.parametrize("e, law, tension", [
-    (0.5, "clamp_corrected", False),
-    (0.1, "clamp_corrected", False),  # overdamped: zeta* > 1
-    (0.5, "standard", True),
-])
-def test_hooke_restitution_at_zero_gravity(real_engine, tmp_path, e, law, tension):
-    contact = ContactLaw(normal_model="hooke", normal_stiffness_N_m=1e5, restitution=e,
-                         damping_law=law, tension_at_separation=tension)
-    # the overdamped contact needs a finer step: the explicit dashpot error is first order in
-    # zeta omega_0 dt (e = 0.0986 at t_c/200, 0.0997 at t_c/1000, 0.09996 at t_c/4000)
-    n = 1000 if e < 0.136 else 200
-    sc, _, _ = wall_impact(contact, steps_per_tc=n, output_every=n // 200)
-    obs = wall_impact_result(real_engine, sc, tmp_path, f"hooke_e{e}_{law}_{tension}")
-    expected = damping.expected_restitution(e, law, tension)
-    print(f"hooke e={e} {law}: {obs['e']:.5f} vs {expected:.5f}")
-    assert abs(rel(obs["e"], expected)) < 5e-3
-
-
-def along_slope_acceleration(traj, t0=0.005):
-    p = traj.sphere(1)
-    sel = p["t_s"] >= t0
-    a = np.polyfit(p["t_s"][sel], p["vx_m_s"][sel], 1)[0]
-    alpha = np.polyfit(p["t_s"][sel], p["wy_rad_s"][sel], 1)[0]
-    return a, alpha, p
-
-
-@pytest.mark.engine
-def test_sphere_rolls_down_a_slope_at_five_sevenths_g_sin_theta(real_engine, tmp_path):
-    th = math.radians(30)
-    a, alpha, p = along_slope_acceleration(run(real_engine, slope(30, 0.5), tmp_path, "roll"))
-    ref = 5 / 7 * 9.81 * math.sin(th)
-    print(f"rolling: {a:.6f} vs {ref:.6f} ({rel(a, ref):+.2e})")
-    assert abs(rel(a, ref)) < 5e-3
-    assert abs(rel(alpha * R, ref)) < 5e-3  # rolling without slip
-    assert abs(p["vx_m_s"].iloc[-1] - p["wy_rad_s"].iloc[-1] * R) < 1e-3
-
-
-@pytest.mark.engine
-def test_sphere_slides_down_a_steep_slope_at_g_sin_minus_mu_cos(real_engine, tmp_path):
-    th = math.radians(30)
-    a, alpha, _ = along_slope_acceleration(run(real_engine, slope(30, 0.1), tmp_path, "slide"))
-    ref = 9.81 * (math.sin(th) - 0.1 * math.cos(th))
-    print(f"sliding: {a:.6f} vs {ref:.6f} ({rel(a, ref):+.2e})")
-    assert abs(rel(a, ref)) < 5e-3
-    assert abs(rel(alpha, 5 * 0.1 * 9.81 * math.cos(th) / (2 * R))) < 5e-3
-
-
-@pytest.mark.engine
-def test_rolling_resistance_epsd2_slows_the_rolling_sphere(real_engine, tmp_path):
-    th = math.radians(30)
-    traj = run(real_engine, slope(30, 0.5, rolling_friction=0.1), tmp_path, "rolling_friction")
-    a, _, _ = along_slope_acceleration(traj)
-    ref = 5 / 7 * 9.81 * (math.sin(th) - 0.1 * math.cos(th))
-    print(f"rolling resistance: {a:.6f} vs {ref:.6f} ({rel(a, ref):+.2e})")
-    assert abs(rel(a, ref)) < 5e-3
+    # docs/engines.md#clamped-restitution-check: measured 0.4333 against the theory's 0.4342
+    r = run_case(real_engine, tmp_path, "restitution_drop", clamped_restitution_check(),
+                 "engines_doc_0.4333")
+    assert r.case.theory(r.params)["restitution_measured"].value == pytest.approx(0.4342,
+                                                                                abs=1e-4)
+    assert r.observed["restitution_measured"] == pytest.approx(0.4333, abs=1e-3)
+    assert_meets_theory(r)
 
 
 @pytest.mark.engine
 def test_resting_sphere_reports_the_contact_force_not_the_net_force(real_engine, tmp_path):
     g = 9.81
-    delta0 = static_overlap(MASS * g)
+    delta0 = th.hertz_static_overlap(MASS * g, E_STAR_RIGID, R)
     contact = ContactLaw(restitution=0.5, friction=0.5)
     sc = Scenario("rest", spheres=(Sphere(1, (0.0, 0.0, R - delta0), R, RHO, "sphere"),),
                   materials=materials(), contact=contact, dt_s=1e-6, duration_s=2e-3,
@@ -568,7 +582,7 @@ def test_a_ramped_load_accelerates_a_free_sphere_and_is_not_in_the_force(real_en
 @pytest.mark.engine
 def test_fixed_sphere_stays_put_and_reports_its_contact_force(real_engine, tmp_path):
     g = 9.81
-    delta0 = static_overlap(MASS * g, e_star=E / (2 * (1 - NU**2)), r_star=R / 2)
+    delta0 = th.hertz_static_overlap(MASS * g, E_STAR_PAIR, R / 2)
     spheres = (Sphere(1, (0.0, 0.0, 0.0), R, RHO, "sphere", fixed=True),
                Sphere(2, (0.0, 0.0, 2 * R - delta0), R, RHO, "sphere"))
     sc = Scenario("fixed", spheres=spheres, materials=materials(),
@@ -586,26 +600,28 @@ def test_fixed_sphere_stays_put_and_reports_its_contact_force(real_engine, tmp_p
 @pytest.mark.engine
 def test_a_fixed_sphere_is_an_infinitely_heavy_partner(real_engine, tmp_path):
     # moving sphere hits a fixed one: m* = m (not m/2), R* = R/2, E* = E/(2(1-nu^2))
-    e_star, v, gap = E / (2 * (1 - NU**2)), 1.0, 1e-3 * R
-    d_max, f_max, t_c = hertz_theory(e_star, R / 2, MASS, v)
+    v = 1.0
+    elastic = th.hertz_impact(E_STAR_PAIR, R / 2, MASS, v)
     spheres = (Sphere(1, (0.0, 0.0, 0.0), R, RHO, "sphere", fixed=True),
-               Sphere(2, (2 * R + gap, 0.0, 0.0), R, RHO, "sphere", velocity_m_s=(-v, 0.0, 0.0)))
+               Sphere(2, (2 * R + GAP, 0.0, 0.0), R, RHO, "sphere", velocity_m_s=(-v, 0.0, 0.0)))
     sc = Scenario("fixed_partner", spheres=spheres, materials=materials(), contact=ContactLaw(),
-                  dt_s=t_c / 200, duration_s=1.6 * t_c + gap / v)
+                  dt_s=elastic.contact_time_s / 200,
+                  duration_s=1.6 * elastic.contact_time_s + GAP / v)
     traj = run(real_engine, sc, tmp_path, "fixed_partner")
-    p = traj.sphere(2)
-    obs = impact_observables(p["t_s"].to_numpy(), 2 * R - p["x_m"].to_numpy(),
-                             p["fx_N"].to_numpy(), -p["vx_m_s"].to_numpy())
-    assert abs(rel(obs["t_c"], t_c)) < 1e-2
-    assert abs(rel(obs["d_max"], d_max)) < 5e-3
-    assert abs(rel(obs["f_max"], f_max)) < 5e-3
-    assert np.all(traj.sphere(1)["x_m"] == 0.0)
-    assert traj.sphere(1)["fx_N"].min() == pytest.approx(-obs["f_max"])
+    case = get_case("elastic_impact")  # its observables of the first two spheres' contact
+    params = case.resolve({})
+    references = {name: Reference(getattr(elastic, name)) for name in
+                  ("contact_time_s", "max_overlap_m", "max_normal_force_N", "rebound_ratio")}
+    assert_within(case, params, case.observe(traj, sc, params), references)
+    bottom, top = traj.sphere(1), traj.sphere(2)
+    assert np.all(bottom["x_m"] == 0.0)
+    np.testing.assert_allclose(bottom["fx_N"], -top["fx_N"], rtol=0.0,
+                               atol=1e-9 * elastic.max_normal_force_N)
 
 
 @pytest.mark.engine
 def test_output_has_step_zero_and_the_last_step_at_consistent_times(real_engine, tmp_path):
-    sc, _, _ = wall_impact(output_every=7)
+    sc = wall_impact(output_every=7)
     assert sc.n_steps % 7
     traj = run(real_engine, sc, tmp_path, "output_steps")
     t = np.sort(traj.particles["t_s"].unique())
@@ -622,24 +638,14 @@ def test_output_has_step_zero_and_the_last_step_at_consistent_times(real_engine,
     # LIGGGHTS reports no spring or dissipated energy: "not provided", never a residual
     assert e[["elastic_J", "dissipated_J"]].isna().all().all()
     assert e["kinetic_J"].iloc[0] == pytest.approx(0.5 * MASS)
-
-
-@pytest.mark.engine
-def test_a_time_step_above_the_critical_one_is_caught_as_unstable(real_engine, tmp_path):
-    sc, _, t_c = wall_impact(ContactLaw(restitution=0.5))
-    sc = dataclasses.replace(sc, dt_s=0.9 * t_c, duration_s=20 * t_c, force_dt=True)
-    bundle = real_engine.render(sc)
-    with pytest.raises(UnstableRun) as info:
-        real_engine.run(bundle, tmp_path / "unstable")
-        real_engine.read(tmp_path / "unstable")
-    assert info.value.status == "unstable"
-    assert real_engine.loop_time_s(tmp_path / "unstable") > 0.0
+    # the log's loop time, for workbench bench
+    seconds, how = real_engine.stepping_time(tmp_path / "output_steps")
+    assert seconds is not None and seconds > 0.0 and LOG_FILE in how
 
 
 @pytest.mark.engine
 def test_a_missing_input_file_is_an_engine_error(real_engine, tmp_path):
-    sc, _, _ = wall_impact()
-    bundle = real_engine.render(sc)
+    bundle = real_engine.render(wall_impact())
     bundle = dataclasses.replace(bundle, entry="does-not-exist.in")
     with pytest.raises(EngineRunError, match="input file"):
         real_engine.run(bundle, tmp_path / "missing")
@@ -647,8 +653,7 @@ def test_a_missing_input_file_is_an_engine_error(real_engine, tmp_path):
 
 @pytest.mark.engine
 def test_an_input_liggghts_refuses_is_an_engine_error_with_its_message(real_engine, tmp_path):
-    sc, _, _ = wall_impact()
-    bundle = real_engine.render(sc)
+    bundle = real_engine.render(wall_impact())
     files = dict(bundle.files)
     files["in.liggghts"] = files["in.liggghts"].replace("hard_particles  yes\n", "")
     bundle = dataclasses.replace(bundle, files=files)

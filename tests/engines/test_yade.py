@@ -1,11 +1,17 @@
-"""YADE adapter: rendered scripts (golden), native parameters, support, and real-engine physics
-against closed forms (physics.md sections 1, 2, 4, 5), on the installed YADE 2023.02a.
+"""YADE adapter: the plan, the rendered bundle (golden data file and entry script), native
+parameters, support, and real-engine physics against closed forms (docs/theory.md), on the
+installed YADE 2023.02a. The driver's pure parts are tested in test_yade_driver.py.
 
-Regenerate the golden scripts with ``WORKBENCH_REGEN_GOLDEN=1``.
+Regenerate the golden files with ``WORKBENCH_REGEN_GOLDEN=1``: ``golden/yade/<case>.json`` is
+the driver's data file of each case and ``golden/yade/run.py`` the entry script. The driver's
+source (copied into every bundle) is not a golden: its own tests cover it, and the bundle test
+checks the copy is the package's file.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import threading
 import time
@@ -15,12 +21,23 @@ import jinja2
 import numpy as np
 import pytest
 from golden_compare import check_golden
-from scipy.integrate import solve_ivp
 
 from own_solver.materials import contact_moduli
+from own_solver.normal import hertz_force
 from workbench import damping
-from workbench.engines.base import InputBundle
-from workbench.engines.yade import RIGID_WALL_FACTOR, YadeEngine, _environment
+from workbench.cases.theory import hertz_impact, hertz_impact_history, hertz_static_overlap
+from workbench.engines import yade_driver
+from workbench.engines.base import InputBundle, Unsupported
+from workbench.engines.sanity import check_trajectory
+from workbench.engines.yade import (
+    DATA_FILE,
+    DRIVER_FILE,
+    RIGID_WALL_FACTOR,
+    TIMING_FILE,
+    YadeEngine,
+    YadePlan,
+    _environment,
+)
 from workbench.errors import EngineRunError, UnstableRun
 from workbench.scenario import (
     Bond,
@@ -52,7 +69,7 @@ def measured(name: str, value: float, reference: float) -> float:
     RESULTS.append((name, float(value), float(reference)))
     return float(value)
 
-# Glass-like sphere (engines.md section 7's check): R = 4 mm, E = 70 GPa.
+# Glass-like sphere (docs/engines.md#clamped-restitution-check): R = 4 mm, E = 70 GPa.
 R, RHO, E, NU = 0.004, 2500.0, 7.0e10, 0.28
 MASS = 4.0 / 3.0 * math.pi * R**3 * RHO
 GLASS = Material("glass", E, NU)
@@ -79,13 +96,6 @@ def report_timings():
             print(f"  {label:40s} {wall:6.2f}")
 
 
-def hertz_theory(e_star: float, r_star: float, m_star: float, v: float) -> dict[str, float]:
-    """physics.md section 1: delta_max, F_max, t_c of an elastic Hertz impact at speed v."""
-    delta = (15.0 * m_star * v * v / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
-    return {"delta": delta, "force": 4.0 / 3.0 * e_star * math.sqrt(r_star) * delta**1.5,
-            "tc": 2.86827 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2}
-
-
 def sphere(i, pos, vel=(0.0, 0.0, 0.0), fixed=False, radius=R, material="glass",
            omega=(0.0, 0.0, 0.0), density=RHO):
     return Sphere(i, pos, radius, density, material, velocity_m_s=vel, fixed=fixed,
@@ -97,7 +107,7 @@ def wall_impact(restitution=1.0, law="clamp_corrected", v=1.0, steps_per_tc=200,
                 dt=None, force_dt=False, span=None):
     wall_mat = next(m for m in materials if m.name == FLOOR.material)
     e_star = effective_modulus(E, NU, wall_mat.youngs_modulus_Pa, wall_mat.poisson_ratio)
-    tc = hertz_theory(e_star, R, MASS, v)["tc"] if model == "hertz" else \
+    tc = hertz_impact(e_star, R, MASS, v).contact_time_s if model == "hertz" else \
         math.pi * math.sqrt(MASS / k_n)
     return Scenario(
         name="wall_impact", spheres=(sphere(1, (0.0, 0.0, R + 0.05 * v * tc), (0.0, 0.0, -v)),),
@@ -112,7 +122,7 @@ def pair_impact(restitution=1.0, law="clamp_corrected", v=0.5, steps_per_tc=200,
                 k_n=None):
     """Two identical spheres approaching head-on, each at v (relative speed 2v)."""
     e_star = effective_modulus(E, NU, E, NU)
-    tc = hertz_theory(e_star, R / 2, MASS / 2, 2 * v)["tc"] if model == "hertz" else \
+    tc = hertz_impact(e_star, R / 2, MASS / 2, 2 * v).contact_time_s if model == "hertz" else \
         math.pi * math.sqrt(MASS / 2 / k_n)
     gap = 0.05 * v * tc
     return Scenario(
@@ -127,9 +137,10 @@ def pair_impact(restitution=1.0, law="clamp_corrected", v=0.5, steps_per_tc=200,
 
 
 def run(engine: YadeEngine, scenario: Scenario, tmp_path: Path, label: str):
+    """Run, read and the runner's sanity stage, as the runner does."""
     t0 = time.perf_counter()
     record = engine.run(engine.render(scenario), tmp_path / label)
-    traj = engine.read(record.workdir)
+    traj = check_trajectory(engine.read(record.workdir), record.workdir, scenario, engine.name)
     TIMINGS[label] = time.perf_counter() - t0
     return traj, record.workdir
 
@@ -145,18 +156,6 @@ def contact_phase(t, overlap):
     return t_start, t_end, k0, k1
 
 
-def hertz_force_curve(e_star, r_star, m_star, v, t):
-    """F(t) of an elastic Hertz impact from the ODE m* x'' = -4/3 E* sqrt(R*) x^1.5."""
-    k = 4.0 / 3.0 * e_star * math.sqrt(r_star)
-
-    def rhs(_, y):
-        return [y[1], -k * max(y[0], 0.0) ** 1.5 / m_star]
-
-    sol = solve_ivp(rhs, (0.0, float(t[-1])), [0.0, v], t_eval=t, rtol=1e-11, atol=1e-16,
-                    method="DOP853")
-    return k * np.maximum(sol.y[0], 0.0) ** 1.5
-
-
 # --- pure: templates, rendering, mapping ----------------------------------------------------
 
 def test_templates_are_strict_undefined_values_are_errors():
@@ -167,9 +166,62 @@ def test_templates_are_strict_undefined_values_are_errors():
 def test_render_is_pure_and_carries_the_scenario(engine, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     bundle = engine.render(wall_impact())
-    assert set(bundle.files) == {"run.py", "scenario.json"} and bundle.entry == "run.py"
+    assert set(bundle.files) == {"run.py", DRIVER_FILE, yade_driver.LOADS_FILE, DATA_FILE,
+                                 "scenario.json"}
+    assert bundle.entry == "run.py"
     assert list(tmp_path.iterdir()) == []
     assert Scenario.from_json(bundle.files["scenario.json"]) == wall_impact()
+
+
+def test_the_bundle_carries_the_packaged_driver_and_the_plan_as_data(engine):
+    sc = wall_impact(restitution=0.5)
+    p = engine.plan(sc)
+    bundle = engine.render_plan(p)
+    assert bundle.files[DRIVER_FILE] == Path(yade_driver.__file__).read_text(encoding="utf-8")
+    data = json.loads(bundle.files[DATA_FILE])
+    assert data["format"] == yade_driver.FORMAT
+    assert data["dt_s"] == sc.dt_s and data["n_steps"] == sc.n_steps
+    assert data["betan"] == p.betan and data["law"] == "hertz"
+    assert data["spheres"][0]["center_m"] == list(sc.spheres[0].position_m)
+    assert data["walls"] == [{"id": -1, "position_m": 0.0, "axis": 2, "sense": 1, "material": 1}]
+    # the data file holds exactly the plan's fields (the scenario travels in scenario.json)
+    fields = {f.name for f in dataclasses.fields(YadePlan)} - {"scenario", "native"}
+    assert set(data) == fields | {"format"}
+    assert engine.render(sc).files == bundle.files
+
+
+def test_plan_is_frozen_si_numbers_and_reports_what_is_rendered(engine):
+    sc = bonded_chain(n_spheres=4, load_mode="cantilever", tip_load=0.2)
+    p = engine.plan(sc)
+    assert isinstance(p, YadePlan) and p.scenario == sc
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.dt_s = 1.0
+    assert engine.native_parameters(sc) == dict(p.native)
+    assert all(isinstance(v, (float, bool)) for m in p.materials for _, v in m.args)
+    assert p.materials[0].kind == "CohFrictMat"
+    assert dict(p.materials[0].args)["young"] == p.native["cohfrict_young"]
+    # the load as its breakpoints: the driver evaluates own_solver's piecewise_linear on them
+    (load,) = p.loads
+    assert (load.times_s, load.forces_N) == (sc.loads[0].times_s, sc.loads[0].forces_N)
+
+
+def test_declared_style_models_and_capabilities(engine):
+    assert engine.style == ("tab:orange", "-.")
+    assert engine.models["bond_failure"].name == "force_only"
+    assert "never break" in engine.models["bond_failure"].description
+    assert "bond_failure:force_only" in engine.capabilities()
+    assert "hertz-mindlin" in engine.capabilities()
+
+
+def test_stepping_time_reads_the_drivers_timing_marks(engine, tmp_path):
+    assert engine.stepping_time(tmp_path)[0] is None
+    (tmp_path / TIMING_FILE).write_text(json.dumps(
+        yade_driver.timing_record({"start": 10.0, "end": 12.5}, 100)))
+    wall, how = engine.stepping_time(tmp_path)
+    assert wall == 2.5 and "perf_counter" in how
+    (tmp_path / TIMING_FILE).write_text(json.dumps(yade_driver.timing_record({"start": 1.0}, 9)))
+    wall, how = engine.stepping_time(tmp_path)
+    assert wall is None and "stopped" in how
 
 
 def test_command_is_yade_without_gui_exiting_after_the_script_on_one_thread(engine, tmp_path):
@@ -182,27 +234,35 @@ def _golden_cases():
     cantilever = bonded_chain(n_spheres=4, load_mode="cantilever", tip_load=0.2,
                               duration=0.01)
     return {
-        "hertz_wall_impact.py": wall_impact(restitution=0.5),
-        "hooke_pair.py": pair_impact(restitution=0.5, model="hooke", k_n=hooke_k),
-        "bonded_cantilever.py": cantilever,
+        "hertz_wall_impact": wall_impact(restitution=0.5),
+        "hooke_pair": pair_impact(restitution=0.5, model="hooke", k_n=hooke_k),
+        "bonded_cantilever": cantilever,
     }
 
 
-@pytest.mark.parametrize("name", ["bonded_cantilever.py", "hertz_wall_impact.py",
-                                  "hooke_pair.py"])
-def test_rendered_script_matches_golden(engine, name):
-    text = engine.render(_golden_cases()[name]).files["run.py"]
-    check_golden(text, GOLDEN / name)
+@pytest.mark.parametrize("name", ["bonded_cantilever", "hertz_wall_impact", "hooke_pair"])
+def test_rendered_data_matches_golden(engine, name):
+    text = engine.render(_golden_cases()[name]).files[DATA_FILE]
+    check_golden(text, GOLDEN / f"{name}.json")
 
 
-def test_rendered_script_is_valid_python(engine):
+def test_rendered_entry_script_matches_golden(engine):
+    texts = {engine.render(sc).files["run.py"] for sc in _golden_cases().values()}
+    assert len(texts) == 1          # the entry script only names the files
+    check_golden(texts.pop(), GOLDEN / "run.py")
+
+
+def test_rendered_files_are_valid_python_and_json(engine):
     for sc in _golden_cases().values():
-        compile(engine.render(sc).files["run.py"], "run.py", "exec")
+        files = engine.render(sc).files
+        compile(files["run.py"], "run.py", "exec")
+        compile(files[DRIVER_FILE], DRIVER_FILE, "exec")
+        assert json.loads(files[DATA_FILE])["n_steps"] == sc.n_steps
 
 
 def test_native_parameters_hertz_give_betan_from_zeta_and_a_rigid_wall_modulus(engine):
     p = engine.native_parameters(wall_impact(restitution=0.5))
-    # engines.md section 3: clamped e = 0.5 with the exact zeta* -> beta_n = 0.2330.
+    # docs/engines.md#yade-hertz-mindlin-damping: clamped e = 0.5, exact zeta* -> beta_n = 0.2330.
     assert p["betan"] == pytest.approx(0.2330, abs=5e-5)
     assert p["betan"] == pytest.approx(math.sqrt(5 / 6) * damping.zeta_clamp_corrected(0.5),
                                        rel=1e-15)
@@ -222,7 +282,7 @@ def test_native_parameters_without_tangential_damping_set_betas_zero(engine):
     sc = Scenario(**{**sc.__dict__, "contact": ContactLaw(restitution=0.5,
                                                            tangential_damping=False)})
     assert engine.native_parameters(sc)["betas"] == 0.0
-    assert "betas=0.0" in engine.render(sc).files["run.py"]
+    assert json.loads(engine.render(sc).files[DATA_FILE])["betas"] == 0.0
 
 
 def test_native_parameters_hooke_give_series_constants_that_combine_to_k_and_c(engine):
@@ -253,7 +313,8 @@ def test_native_parameters_bonds_map_the_parallel_bond_beam(engine):
     assert p["cohfrict_ktw"] == pytest.approx(g_b * 2 * inertia / lb, rel=1e-13)
     assert p["cohfrict_normalAdhesion"] == pytest.approx(bm.tensile_strength_Pa * area, rel=1e-13)
     assert p["cohfrict_shearAdhesion"] == pytest.approx(bm.shear_strength_Pa * area, rel=1e-13)
-    # physics.md 5.3 for R_b = R, L_b = 2R: young = pi E / 2, poisson = G / E, alphaKr = 1/(4 p).
+    # docs/theory.md#yade-cohesive-bonds for R_b = R, L_b = 2R: young = pi E / 2,
+    # poisson = G / E, alphaKr = 1/(4 p).
     full = engine.native_parameters(bonded_chain(n_spheres=4, load_mode="tension"))
     assert full["cohfrict_young"] == pytest.approx(math.pi * bm.youngs_modulus_Pa / 2, rel=1e-14)
     assert full["cohfrict_poisson"] == pytest.approx(1 / (2 * (1 + bm.poisson_ratio)), rel=1e-14)
@@ -272,7 +333,9 @@ def test_unsupported_features_say_why(engine, change, words):
     sc = Scenario(**{**wall_impact().__dict__, **change})
     support = engine.supports(sc)
     assert not support and words in support.reason
-    with pytest.raises(ValueError, match="cannot run"):
+    with pytest.raises(Unsupported, match=words):
+        engine.plan(sc)
+    with pytest.raises(Unsupported):
         engine.render(sc)
 
 
@@ -312,22 +375,24 @@ def test_hertz_sphere_on_rigid_wall_matches_closed_form(engine, tmp_path):
     p = traj.sphere(1)
     t, z, vz, fz = (p[c].to_numpy() for c in ("t_s", "z_m", "vz_m_s", "fz_N"))
     overlap = R - z
-    th = hertz_theory(E / (1 - NU**2), R, MASS, 1.0)
+    e_star = effective_modulus(E, NU, RIGID.youngs_modulus_Pa, RIGID.poisson_ratio)
+    th = hertz_impact(e_star, R, MASS, 1.0)
     t0, t1, k0, k1 = contact_phase(t, overlap)
-    assert measured("hertz wall t_c", t1 - t0, th["tc"]) == pytest.approx(th["tc"], rel=1e-2)
-    assert measured("hertz wall delta_max", overlap.max(), th["delta"]) == pytest.approx(
-        th["delta"], rel=5e-3)
-    assert measured("hertz wall F_max", fz.max(), th["force"]) == pytest.approx(th["force"],
-                                                                                rel=5e-3)
+    tc = th.contact_time_s
+    assert measured("hertz wall t_c", t1 - t0, tc) == pytest.approx(tc, rel=1e-2)
+    assert measured("hertz wall delta_max", overlap.max(), th.max_overlap_m) == pytest.approx(
+        th.max_overlap_m, rel=5e-3)
+    f_max = th.max_normal_force_N
+    assert measured("hertz wall F_max", fz.max(), f_max) == pytest.approx(f_max, rel=5e-3)
     assert measured("hertz wall rebound ratio", np.interp(t1, t, vz) / -np.interp(t0, t, vz),
                     1.0) == pytest.approx(1.0, rel=5e-3)
     # Realigned rows: the force is the Hertz force of the same row's position, at every step.
-    kno = 4 / 3 * E / (1 - NU**2) * math.sqrt(R)
     inside = overlap > 0
-    np.testing.assert_allclose(fz[inside], kno * overlap[inside] ** 1.5, rtol=1e-6)
+    np.testing.assert_allclose(fz[inside], hertz_force(e_star, R, overlap[inside]), rtol=1e-6)
     # The force-time curve follows the Hertz ODE solution started at the first contact.
-    curve = hertz_force_curve(E / (1 - NU**2), R, MASS, 1.0, t[k0:k1] - t0)
-    assert np.max(np.abs(fz[k0:k1] - curve)) < 2e-3 * th["force"]
+    t_ode, _, f_ode = hertz_impact_history(e_star, R, MASS, 1.0, n=4000)
+    curve = np.interp(t[k0:k1] - t0, t_ode, f_ode)
+    assert np.max(np.abs(fz[k0:k1] - curve)) < 2e-3 * th.max_normal_force_N
     # The contacts table carries the same overlap and force.
     c = traj.contacts[traj.contacts["j"] == -1]
     peak = c.loc[c["fn_N"].idxmax()]
@@ -340,14 +405,15 @@ def test_hertz_sphere_sphere_head_on_matches_closed_form(engine, tmp_path):
     a, b = traj.sphere(1), traj.sphere(2)
     t = a["t_s"].to_numpy()
     overlap = 2 * R - (b["x_m"] - a["x_m"]).to_numpy()
-    th = hertz_theory(E / (2 * (1 - NU**2)), R / 2, MASS / 2, 1.0)
+    th = hertz_impact(effective_modulus(E, NU, E, NU), R / 2, MASS / 2, 1.0)
     t0, t1, _, _ = contact_phase(t, overlap)
-    assert measured("hertz pair t_c", t1 - t0, th["tc"]) == pytest.approx(th["tc"], rel=1e-2)
-    assert measured("hertz pair delta_max", overlap.max(), th["delta"]) == pytest.approx(
-        th["delta"], rel=5e-3)
-    assert measured("hertz pair F_max", (-a["fx_N"]).max(), th["force"]) == pytest.approx(
-        th["force"], rel=5e-3)
-    np.testing.assert_allclose(a["fx_N"], -b["fx_N"], atol=1e-9 * th["force"])
+    tc = th.contact_time_s
+    assert measured("hertz pair t_c", t1 - t0, tc) == pytest.approx(tc, rel=1e-2)
+    assert measured("hertz pair delta_max", overlap.max(), th.max_overlap_m) == pytest.approx(
+        th.max_overlap_m, rel=5e-3)
+    assert measured("hertz pair F_max", (-a["fx_N"]).max(), th.max_normal_force_N) == pytest.approx(
+        th.max_normal_force_N, rel=5e-3)
+    np.testing.assert_allclose(a["fx_N"], -b["fx_N"], atol=1e-9 * th.max_normal_force_N)
     vrel = (b["vx_m_s"] - a["vx_m_s"]).to_numpy()
     assert measured("hertz pair rebound ratio", np.interp(t1, t, vrel) / -np.interp(t0, t, vrel),
                     1.0) == pytest.approx(1.0, rel=5e-3)
@@ -367,7 +433,7 @@ def test_dissimilar_finite_wall_uses_standard_effective_moduli(engine, tmp_path)
     assert back["kso"] == pytest.approx(8 * g_star * math.sqrt(r_star), rel=1e-12)
     p = traj.sphere(1)
     t0, t1, _, _ = contact_phase(p["t_s"].to_numpy(), R - p["z_m"].to_numpy())
-    tc = hertz_theory(e_star, R, MASS, 1.0)["tc"]
+    tc = hertz_impact(e_star, R, MASS, 1.0).contact_time_s
     assert measured("hertz finite wall t_c", t1 - t0, tc) == pytest.approx(tc, rel=1e-2)
 
 
@@ -450,8 +516,8 @@ def incline(mu: float, theta_deg: float = 30.0, duration=0.1):
     """A sphere at rest at its static overlap on a flat wall, gravity tilted by theta."""
     g, th = 9.81, math.radians(theta_deg)
     gravity = (g * math.sin(th), 0.0, -g * math.cos(th))
-    e_star = E / (1 - NU**2)
-    delta0 = (MASS * g * math.cos(th) / (4 / 3 * e_star * math.sqrt(R))) ** (2 / 3)
+    e_star = effective_modulus(E, NU, RIGID.youngs_modulus_Pa, RIGID.poisson_ratio)
+    delta0 = hertz_static_overlap(MASS * g * math.cos(th), e_star, R)
     s_n = 2 * e_star * math.sqrt(R * delta0)
     dt = 2 * math.pi * math.sqrt(MASS / s_n) / 100
     return Scenario(
@@ -530,13 +596,17 @@ def test_initial_velocity_is_v0_at_t0_and_constant_in_free_flight(engine, tmp_pa
                                                omega=(1.0, 2.0, 3.0)),),
                   materials=(GLASS,), contact=ContactLaw(), gravity_m_s2=(0.0, 0.0, -9.81),
                   dt_s=1e-4, duration_s=0.01, output_every=5)
-    traj, _ = run(engine, sc, tmp_path, "free_flight")
+    traj, workdir = run(engine, sc, tmp_path, "free_flight")
     p = traj.sphere(1)
     t = p["t_s"].to_numpy()
     np.testing.assert_allclose(p["vz_m_s"], 0.1 - 9.81 * t, atol=1e-12)
     np.testing.assert_allclose(p["z_m"], 0.1 * t - 0.5 * 9.81 * t**2, atol=1e-12)
     np.testing.assert_allclose(p["wy_rad_s"], 2.0, rtol=1e-14)
     assert p["vx_m_s"].iloc[0] == 0.3 and t[0] == 0.0 and len(t) == 21
+    # the driver's timing marks (what `workbench bench` reads), and a self-contained run dir
+    wall, how = engine.stepping_time(workdir)
+    assert wall is not None and 0.0 < wall < 60.0, how
+    assert not (workdir / "__pycache__").exists()
 
 
 @pytest.mark.engine
@@ -557,16 +627,16 @@ def test_local_damping_is_cundalls_non_viscous_damping_of_the_total_force(engine
 @pytest.mark.engine
 def test_fixed_sphere_stays_put_and_reports_the_contact_force(engine, tmp_path):
     v = 0.5
-    th = hertz_theory(E / (2 * (1 - NU**2)), R / 2, MASS, v)   # m* = m: the fixed one is rigid
+    th = hertz_impact(effective_modulus(E, NU, E, NU), R / 2, MASS, v)  # m* = m: fixed = rigid
     sc = Scenario(name="fixed", spheres=(sphere(1, (0.0, 0.0, 0.0), fixed=True),
                                          sphere(2, (0.0, 0.0, 2 * R + 1e-7), (0.0, 0.0, -v))),
-                  materials=(GLASS,), contact=ContactLaw(), dt_s=th["tc"] / 200,
-                  duration_s=1.3 * th["tc"], output_every=1)
+                  materials=(GLASS,), contact=ContactLaw(), dt_s=th.contact_time_s / 200,
+                  duration_s=1.3 * th.contact_time_s, output_every=1)
     traj, _ = run(engine, sc, tmp_path, "fixed_sphere")
     a, b = traj.sphere(1), traj.sphere(2)
     assert (a[["x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy() == 0).all()
-    assert a["fz_N"].min() == pytest.approx(-th["force"], rel=5e-3)
-    assert b["fz_N"].max() == pytest.approx(th["force"], rel=5e-3)
+    assert a["fz_N"].min() == pytest.approx(-th.max_normal_force_N, rel=5e-3)
+    assert b["fz_N"].max() == pytest.approx(th.max_normal_force_N, rel=5e-3)
 
 
 # --- bonds ----------------------------------------------------------------------------------
@@ -622,7 +692,8 @@ def test_cantilever_deflection_matches_the_exact_discrete_formula(engine, tmp_pa
 
 @pytest.mark.engine
 def test_bonded_chain_in_tension_breaks_at_sigma_c_times_area(engine, tmp_path):
-    """engines.md 3.4 chain: 10 spheres, k_n = 1e5 N/m per bond, first break 10 N."""
+    """docs/engines.md#bonded-chain-in-tension: 10 spheres, k_n = 1e5 N/m per bond, first break 10
+    N."""
     radius, lb = 0.01, 0.02
     area = math.pi * radius**2
     bond_e = 1e5 * lb / area                 # k_n = E_b A / L_b = 1e5 N/m
@@ -674,8 +745,10 @@ def test_a_forced_too_large_time_step_is_detected_as_unstable(engine, tmp_path):
 @pytest.mark.engine
 def test_a_python_error_in_the_script_is_an_engine_error_with_the_traceback(engine, tmp_path):
     bundle = engine.render(wall_impact())
-    broken = InputBundle("yade", {**bundle.files, "run.py": bundle.files["run.py"].replace(
-        "O.run(N_STEPS + 1, True)", "raise RuntimeError('boom')")}, "run.py")
+    driver = bundle.files[DRIVER_FILE]
+    assert driver.count("self.O.run(self.n_steps + 1, True)") == 1
+    broken = InputBundle("yade", {**bundle.files, DRIVER_FILE: driver.replace(
+        "self.O.run(self.n_steps + 1, True)", "raise RuntimeError('boom')")}, "run.py")
     with pytest.raises(EngineRunError) as err:
         engine.run(broken, tmp_path / "boom")
     assert "boom" in str(err.value) and "exit=1" in str(err.value)
@@ -688,7 +761,7 @@ def test_two_concurrent_runs_do_not_clash(engine, tmp_path):
 
     def one(k):
         rec = engine.run(engine.render(sc), tmp_path / f"concurrent{k}")
-        results[k] = engine.read(rec.workdir)
+        results[k] = check_trajectory(engine.read(rec.workdir), rec.workdir, sc, engine.name)
 
     t0 = time.perf_counter()
     threads = [threading.Thread(target=one, args=(k,)) for k in range(2)]

@@ -10,14 +10,22 @@ _FIGURES: dict[str, list[tuple[str, float, float]]] = {}
 
 @pytest.fixture
 def measured(request):
-    """``measured(quantity, value, reference)`` records one figure for the summary."""
+    """``measured(quantity, value, reference)`` records one figure for the summary (as a user
+    property of the test's report, so it reaches the summary from a pytest-xdist worker too)."""
 
     def record(quantity: str, value: float, reference: float) -> None:
-        _FIGURES.setdefault(request.node.name, []).append(
-            (quantity, float(value), float(reference))
-        )
+        request.node.user_properties.append(
+            ("measured", (quantity, float(value), float(reference))))
 
     return record
+
+
+def pytest_runtest_logreport(report):
+    if report.when != "call":
+        return
+    for name, figure in report.user_properties:
+        if name == "measured":
+            _FIGURES.setdefault(report.nodeid.split("::")[-1], []).append(tuple(figure))
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -1,6 +1,7 @@
 """Scenario builders and measurements shared by the own_solver tests.
 
-Measurements follow DESIGN.md: contact start and end are the interpolated zero crossings of the
+Measurements follow docs/contracts.md: contact start and end are the interpolated zero crossings of
+the
 overlap; the restitution is the normal relative speed at the end over that at the start. The
 speed at a crossing is taken on its free-flight side (extrapolated from the two samples outside
 the contact): a Hooke dashpot force jumps at the crossing, so the sampled velocity has a kink
@@ -25,7 +26,8 @@ def sphere_mass(radius, density):
 
 
 def hertz_impact(effective_modulus, effective_radius, effective_mass, speed):
-    """δ_max, F_max, t_c of an elastic Hertz impact at relative speed v (physics.md §1)."""
+    """δ_max, F_max, t_c of an elastic Hertz impact at relative speed v
+    (docs/theory.md#elastic-normal-impact)."""
     overlap = (
         15.0 * effective_mass * speed**2 / (16.0 * effective_modulus * math.sqrt(effective_radius))
     ) ** 0.4

@@ -1,4 +1,5 @@
-"""Parallel-bond chains against physics.md §5.2: the exact discrete cantilever, tension and
+"""Parallel-bond chains against docs/theory.md#bonded-chain-as-a-cantilever: the exact discrete
+cantilever, tension and
 bending failure, density scaling, and rigid rotation of a bonded pair."""
 
 import math
@@ -49,7 +50,8 @@ def chain(
 
 
 def exact_tip_deflection(load, n_bonds):
-    """δ = P (N L_b)³/(3 E I) (1 − 1/(4N²)) + N P/K_s (physics.md §5.2)."""
+    """δ = P (N L_b)³/(3 E I) (1 − 1/(4N²)) + N P/K_s
+    (docs/theory.md#bonded-chain-as-a-cantilever)."""
     return (
         load * (n_bonds * LENGTH) ** 3 / (3 * YOUNGS * INERTIA) * (1 - 1 / (4 * n_bonds**2))
         + n_bonds * load / SHEAR_STIFFNESS

@@ -1,5 +1,5 @@
 """Liquid bridges: the Willett force–gap law, formation at first touch, rupture at the Lian
-distance (physics.md §6)."""
+distance (docs/theory.md#liquid-bridges)."""
 
 import math
 

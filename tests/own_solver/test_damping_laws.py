@@ -1,4 +1,5 @@
-"""The pure damping functions against the closed forms and tables of physics.md §2."""
+"""The pure damping functions against the closed forms and tables of
+docs/theory.md#damping-from-the-coefficient-of-restitution."""
 
 import math
 
@@ -7,7 +8,8 @@ import pytest
 
 from own_solver import damping
 
-# physics.md §2.1: input e -> e with the force clamped at >= 0; separation time t_sep √(k/m*)
+# docs/theory.md#the-linear-spring-dashpot: input e -> e with the force clamped at >= 0; separation
+# time t_sep √(k/m*)
 CLAMPED_TABLE = [
     (0.1, 0.2527, 2.327),
     (0.2, 0.3249, 2.466),
@@ -20,7 +22,8 @@ CLAMPED_TABLE = [
     (0.9, 0.9020, 3.076),
     (0.98, 0.98008, 3.129),
 ]
-# physics.md §2.2: the e to give a clamping engine with the standard law, to get e_target
+# docs/theory.md#hertz-with-the-tangent-stiffness-dashpot: the e to give a clamping engine with the
+# standard law, to get e_target
 INPUT_FOR_TARGET = [
     (0.3, 0.1652),
     (0.4, 0.3039),
@@ -31,7 +34,7 @@ INPUT_FOR_TARGET = [
     (0.9, 0.8979),
     (0.95, 0.9495),
 ]
-# physics.md §2.2: Thornton et al. (2013) γ(e)
+# docs/theory.md#hertz-with-the-tangent-stiffness-dashpot: Thornton et al. (2013) γ(e)
 THORNTON = [(0.2, 0.66681), (0.4, 0.32376), (0.6, 0.16511), (0.8, 0.06790), (0.9, 0.03131)]
 
 

@@ -4,7 +4,6 @@ state, the same history carried across neighbour-list rebuilds, the same neighbo
 same loads, the same trajectory and ledger over a run, the same blow-up, and the same settled
 bed."""
 
-import math
 
 import numpy as np
 import pytest
@@ -205,24 +204,84 @@ def test_kernel_choice_is_explicit():
         dem.solver.choose_kernel("fortran", system, 10_000)
     # a short run is not worth loading numba: below AUTO_NUMBA_MIN_PARTICLE_STEPS and _STEPS
     assert dem.solver.choose_kernel("auto", system, 100) == "numpy"
-    bonded = dem.Model(
-        spheres=dem.Spheres(
-            position_m=[[0, 0, 0], [2 * RADIUS, 0, 0]], radius_m=RADIUS, density_kg_m3=DENSITY
-        ),
-        materials=(MATERIAL,),
+    wet = dataclasses_replace(
+        model,
+        capillary=dem.Capillary(volume_m3=1e-12, surface_tension_N_m=0.072, contact_angle_rad=0.3),
+    )
+    with pytest.raises(dem.ModelError, match="liquid bridges"):
+        dem.solver.choose_kernel("numba", build_system(wet), 10_000)
+    assert dem.solver.choose_kernel("auto", build_system(wet), 10**9) == "numpy"
+    assert dem.solver.choose_kernel("auto", build_system(bonded_chain()), 10**9) == "numba"
+
+
+def bonded_chain(count=8):
+    """A cantilever of slightly overlapping spheres (the first fixed) under gravity, a tip load
+    that rises until bonds break (their overlapping pairs then touch: contacts uncovered), a
+    sideways load that bends and twists it, and a compliant floor it falls onto."""
+    spacing = 1.96 * RADIUS
+    position = np.zeros((count, 3))
+    position[:, 0] = spacing * np.arange(count)
+    position[:, 2] = 3 * RADIUS
+    fixed = np.zeros(count, dtype=bool)
+    fixed[0] = True
+    return dem.Model(
+        spheres=dem.Spheres(position_m=position, radius_m=RADIUS, density_kg_m3=DENSITY,
+                            fixed=fixed),
+        materials=(MATERIAL, WALL),
+        walls=(dem.Wall(point_m=(0, 0, 0), normal=(0, 0, 1), material=1),),
+        contact=dem.ContactLaw(normal_model="hertz", restitution=0.5, friction=0.4,
+                               rolling_friction=0.05),
         bonds=dem.Bonds(
-            i=[0],
-            j=[1],
+            i=np.arange(count - 1),
+            j=np.arange(1, count),
             youngs_modulus_Pa=1e7,
             poisson_ratio=0.3,
             radius_m=0.5 * RADIUS,
-            tensile_strength_Pa=math.inf,
-            shear_strength_Pa=math.inf,
+            tensile_strength_Pa=2e5,
+            shear_strength_Pa=3e5,
         ),
+        loads=(
+            dem.Load(sphere=count - 1, direction=(0, 0, -1), times_s=(0.0, 4e-3),
+                     forces_N=(0.0, 0.05)),
+            dem.Load(sphere=count - 1, direction=(0, 1, 0), times_s=(0.0, 2e-3),
+                     forces_N=(0.0, 0.01)),
+        ),
+        gravity_m_s2=(0.0, 0.0, -9.81),
     )
-    with pytest.raises(dem.ModelError, match="bonds"):
-        dem.solver.choose_kernel("numba", build_system(bonded), 10_000)
-    assert dem.solver.choose_kernel("auto", build_system(bonded), 10**9) == "numpy"
+
+
+def test_the_compiled_loop_follows_the_reference_loop_through_bond_failure(measured):
+    """A bonded chain loaded until it breaks: the same trajectory, the same bonds table (which
+    bond, when), and the same ledger — bond energy, breakage loss, uncovered contacts."""
+    model = bonded_chain()
+    dt = 0.5 * dem.critical_time_step(model).dt_crit_s
+    runs = {kernel: dem.run(model, dt, 6e-3, output_every=200, skin_m=0.2 * RADIUS,
+                            kernel=kernel)
+            for kernel in ("numpy", "numba")}
+    ref, got = runs["numpy"], runs["numba"]
+    assert got.kernel == "numba" and ref.kernel == "numpy"
+    broken = ~ref.bonds.intact[ref.bonds.t_s == ref.bonds.t_s.max()]
+    assert broken.any() and not broken.all()  # the test exercises failure, and intact bonds
+    assert np.array_equal(got.bonds[["t_s", "i", "j", "intact"]],
+                          ref.bonds[["t_s", "i", "j", "intact"]])
+    for column in ref.bonds.columns[4:]:
+        a, b = got.bonds[column].to_numpy(), ref.bonds[column].to_numpy()
+        assert relative_difference(a, b) <= 1e-9, column
+    xyz = ["x_m", "y_m", "z_m"]
+    start = np.tile(model.spheres.position_m, (len(ref.particles) // 8, 1))
+    worst = relative_difference(got.particles[xyz].to_numpy() - start,
+                                ref.particles[xyz].to_numpy() - start)  # the displacements
+    assert worst <= 1e-11
+    for columns in (("vx_m_s", "vy_m_s", "vz_m_s"), ("wx_rad_s", "wy_rad_s", "wz_rad_s")):
+        a, b = got.particles[list(columns)].to_numpy(), ref.particles[list(columns)].to_numpy()
+        assert relative_difference(a, b) <= 1e-9, columns
+    scale = float(ref.energy[["kinetic_J", "dissipated_J", "external_work_J"]].abs().max().max())
+    for column in ref.energy.columns[1:]:
+        difference = float(np.max(np.abs(got.energy[column] - ref.energy[column])))
+        assert difference <= 1e-9 * scale, (column, difference, scale)
+    for column in ("elastic_bond_J", "dissipated_bond_breakage_J"):
+        assert abs(ref.energy[column]).max() > 1e-6 * scale, column  # exercised
+    measured("max rel. difference numba vs numpy bonded run, x", worst, 0.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -264,7 +323,7 @@ def test_the_compiled_loads_are_the_reference_ones():
     applied = np.zeros((10, 3))
     for t in (-1.0, 0.0, 2e-4, 1e-3, 1.5e-3, 2e-3, 2.5e-3, 4e-3, 1.0):
         _fast_kernel.applied_forces(
-            t, table.sphere, table.direction, table.times_s, table.forces_N, table.count, applied
+            t, (table.sphere, table.direction, table.times_s, table.forces_N, table.count, applied)
         )
         np.testing.assert_allclose(applied, load_forces(table, t, 10), rtol=1e-15, atol=0)
 

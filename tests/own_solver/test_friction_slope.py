@@ -1,5 +1,5 @@
 """A sphere on an incline (gravity tilted over a flat wall), and rolling resistance
-(physics.md §4)."""
+(docs/theory.md#friction-slope-and-rolling)."""
 
 import math
 

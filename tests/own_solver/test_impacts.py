@@ -1,4 +1,5 @@
-"""Elastic Hertz impacts against the closed forms of physics.md §1 (the Chung & Ooi T1–T3 cases)."""
+"""Elastic Hertz impacts against the closed forms of docs/theory.md#elastic-normal-impact (the
+Chung & Ooi T1–T3 cases)."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,8 @@ import own_solver as dem
 STEPS_PER_CONTACT = 200
 START_GAP_STEPS = 2.37  # a fraction, so that no sample falls exactly on the first touch
 
-# name: (E, ν, ρ, R, speeds, the physics.md §1.1 row at the first speed: δ_max µm, F_max kN, t_c µs)
+# name: (E, ν, ρ, R, speeds, the docs/theory.md#chung-and-ooi-normal-impact-numbers row at the
+# first speed: δ_max µm, F_max kN, t_c µs)
 WALL_CASES = {
     "T2 Al alloy on rigid plane": (
         7.0e10,
@@ -36,7 +38,8 @@ WALL_CASES = {
         (3.9, 10.0),
         (17.19, 0.5068, 12.97),
     ),
-    # physics.md §1.3 item 5: a wall of the sphere's own material halves E* (the diagnostic numbers)
+    # docs/theory.md#lecture-stiffness-against-hertz-and-mindlin item 5: a wall of the sphere's own
+    # material halves E* (the diagnostic numbers)
     "T2 Mg alloy on a same-material wall": (
         4.0e10,
         0.35,
@@ -107,7 +110,7 @@ def test_hertz_sphere_wall_impact_matches_the_closed_forms(case, measured):
     for k, (overlap, force, duration) in enumerate(expected):
         fmax = result.contacts[result.contacts.i == k + 1].fn_N.max()
         _check(measured, f"v={speeds[k]:g}", impacts[k + 1], fmax, overlap, force, duration)
-    overlap, force, duration = expected[0]  # the closed forms reproduce the physics.md numbers
+    overlap, force, duration = expected[0]  # the closed forms reproduce the docs/theory.md numbers
     assert (overlap * 1e6, force / 1e3, duration * 1e6) == pytest.approx(table, rel=2e-3)
 
 

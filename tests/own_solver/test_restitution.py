@@ -1,4 +1,5 @@
-"""Restitution from the damping laws (physics.md §2): Hooke and Hertz, zero gravity, several
+"""Restitution from the damping laws (docs/theory.md#damping-from-the-coefficient-of-restitution):
+Hooke and Hertz, zero gravity, several
 impact speeds at once (one sphere per speed, side by side above one rigid wall)."""
 
 import math
@@ -16,7 +17,7 @@ HOOKE_STIFFNESS = 1.0e5
 SPEEDS = (0.1, 1.0, 3.0)
 GAP_STEPS = np.array([2.3, 2.6, 2.9])  # different phases of the first touch within a step
 RESTITUTIONS = (0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.0)
-# physics.md §2.1: e of a clamped contact damped with the standard ζ(e)
+# docs/theory.md#the-linear-spring-dashpot: e of a clamped contact damped with the standard ζ(e)
 CLAMPED_TABLE = {
     0.1: 0.2527,
     0.2: 0.3249,

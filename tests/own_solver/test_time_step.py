@@ -1,4 +1,5 @@
-"""The critical time step (DESIGN.md: every mode, damping included) and what run does above it.
+"""The critical time step (docs/contracts.md: every mode, damping included) and what run does above
+it.
 
 The closed forms: an undamped sphere on a wall 2√(m/k), two spheres 2√(m*/k); a damped mode
 2(√(1+ζ²) − ζ)/ω; a sticking sphere's tangential–rotational mode ω² = 3.5 k_t/m with

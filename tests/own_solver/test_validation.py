@@ -61,7 +61,7 @@ def spheres(**overrides):
         (
             lambda: dem.ContactLaw(damping_law="clamp_corrected", tension_at_separation=True),
             r"contact\.damping_law",
-            "tension_at_separation = False",
+            "tension_at_separation=false",
         ),
         (lambda: dem.ContactLaw(damping_law="magic"), r"contact\.damping_law = 'magic'", "one of"),
         (

@@ -19,7 +19,7 @@ from workbench.cases import all_cases, get_case
 from workbench.engines.lammps import LammpsEngine
 from workbench.engines.liggghts import LiggghtsEngine
 from workbench.errors import InputError
-from workbench.runner import plan
+from workbench.planning import plan
 
 CASES = [c.name for c in all_cases()]
 PARAMS = sorted({(c.name, p.name) for c in all_cases() for p in c.parameters})

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from workbench.runner import Progress
+from workbench.progress import Progress
 
 
 class _Tty(io.StringIO):

@@ -125,7 +125,7 @@ def test_two_runners_on_the_same_directory_never_write_one_run_twice(tmp_path):
 
 def _slow_config(fake, tmp_path, marker):
     return fake.write_fake_config(tmp_path / "slow.toml", mode="slow",
-                                  extra_env={"FAKE_SLEEP": "1.5", "WB_TEST_MARKER": marker})
+                                  extra_env={"FAKE_SLEEP": "3.0", "WB_TEST_MARKER": marker})
 
 
 SWEEP = "velocity_m_s=1.0,2.0,3.0,4.0,5.0,6.0"

@@ -11,6 +11,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -159,8 +160,9 @@ def test_a_run_longer_than_an_engine_can_count_is_refused_naming_its_limit(tmp_p
 
 
 def test_without_engines_named_a_too_long_run_is_unsupported_on_that_engine(tmp_path):
+    from workbench.planning import plan
     from workbench.profile import Config
-    from workbench.runner import Runner, plan
+    from workbench.runner import Runner
 
     specs = plan([CASE], [get_engine("lammps"), get_engine("own")],
                  lambda c: [{"duration_s": "440"}])
@@ -176,17 +178,21 @@ def test_a_very_long_run_is_warned_about_before_it_starts(tmp_path, capsys, monk
 
     monkeypatch.setattr(Runner, "run_all", lambda self, specs: (_ for _ in ()).throw(
         KeyboardInterrupt))
+    before = signal.getsignal(signal.SIGINT)
     rc, out, _ = run_main(["run", CASE, "--engine", "own", "--set", "duration_s=100",
                            "--out", str(tmp_path / "o")], capsys)
     assert "warning" in out and "beyond the timeout" in out
+    # the interrupted run leaves Ctrl-C as it found it (children of this process inherit it)
+    assert rc == 3 and signal.getsignal(signal.SIGINT) is before
 
 
 def test_a_big_sweep_is_planned_once_with_progress(tmp_path, capsys, monkeypatch):
+    import workbench.planning as planning_module
     import workbench.runner as runner_module
 
     calls = []
-    real = runner_module.plan_variants
-    monkeypatch.setattr(runner_module, "plan_variants",
+    real = planning_module.plan_variants
+    monkeypatch.setattr(planning_module, "plan_variants",
                         lambda *a, **k: calls.append(1) or real(*a, **k))
     monkeypatch.setattr(runner_module.Runner, "run_all", lambda self, specs: (_ for _ in ()).throw(
         KeyboardInterrupt))

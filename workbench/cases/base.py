@@ -3,7 +3,7 @@ small :class:`Case` base that turns ``--set`` values into a validated parameter 
 Scenario, observables and Check rows.
 
 A case module defines one subclass with its name, description, own parameters, case defaults
-of the common parameters (DESIGN.md), observables and tolerances, and implements
+of the common parameters (docs/contracts.md), observables and tolerances, and implements
 ``_scenario`` (the geometry), ``time_scale`` (the contact time the default time step
 resolves), ``default_duration``, ``observe`` and ``theory``.
 
@@ -15,14 +15,15 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from comparisons.checks import Check, Reference, Tolerance, error_check, make_check
-from own_solver import strict_json
-from own_solver.damping import half_step_restitution_error
-from own_solver.normal import hertz_tangent_stiffness
+from comparisons.declarations import Curve, Focus, Notes, SweepDeclaration, VariantDeclaration
+from own_solver import materials, strict_json
+from own_solver.damping import damping_law_conflict, half_step_restitution_error
+from own_solver.normal import hertz_tangent_stiffness, normal_spring
 
 from .. import damping, timestep
 from ..errors import InputError
@@ -170,7 +171,7 @@ def _p(name, default, unit, meaning, **kw) -> Parameter:
 
 
 def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
-    """The parameters common to all cases (DESIGN.md), with the case's defaults."""
+    """The parameters common to all cases (docs/contracts.md), with the case's defaults."""
     base = (
         _p("radius_m", 0.01, "m", "sphere radius", low=0.0, low_open=True, high=PHYSICAL["length"]),
         _p("density_kg_m3", 2500.0, "kg/m3", "sphere density", low=0.0, low_open=True,
@@ -223,6 +224,12 @@ COMMON_PARAMETER_NAMES = tuple(p.name for p in common_parameters())
 MAX_DEFAULT_DT_FRACTION = 0.5
 #: The default time step keeps the half-step dashpot's error in e below this (``default_dt``).
 RESTITUTION_RESOLUTION = 1e-3
+#: A sweep's theory curve samples the case's reference at this many parameter values.
+SWEEP_POINTS = 25
+
+
+def _label(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit and unit != "1" else name
 
 
 class Case:
@@ -230,17 +237,19 @@ class Case:
 
     name: str = ""
     description: str = ""
+    #: Where the case comes in the default suite and the report (lower first).
+    order: float = 100.0
     #: Case defaults of the common parameters.
     common_defaults: Mapping[str, Any] = {}
     own_parameters: tuple[Parameter, ...] = ()
     observables: tuple[Observable, ...] = ()
     tolerances: Mapping[str, Tolerance] = {}
-    #: engine -> observable -> why that engine's model cannot be compared with the reference.
-    model_differences: Mapping[str, Mapping[str, str]] = {}
     #: observable -> why it can be missing from a run (the reason of a "not measured" fail).
     not_measured: Mapping[str, str] = {}
     #: Teaching variants (``--set`` overrides) the default suite may add to the default one.
     teaching_variants: tuple[Mapping[str, str], ...] = ()
+    #: The report's physics notes: what happens, and the formulas of the references.
+    notes: Notes = Notes("")
     #: The default time step resolves ``time_scale(params)`` with this many steps.
     steps_per_contact: int = 200
 
@@ -289,11 +298,10 @@ class Case:
             raise InputError("normal_stiffness_N_m", p["normal_stiffness_N_m"],
                              "auto unless normal_model=hooke (Hertz derives its stiffness from "
                              "the moduli)", "set normal_model=hooke to use a linear spring")
-        if p["damping_law"] == "clamp_corrected" and p["tension_at_separation"]:
+        conflict = damping_law_conflict(p["damping_law"], p["tension_at_separation"])
+        if conflict:
             raise InputError("tension_at_separation", True,
-                             "false with damping_law=clamp_corrected (it corrects the damping "
-                             "for a force clamped at zero)",
-                             "set damping_law=standard to let the contact pull")
+                             "false with damping_law=clamp_corrected", conflict)
         if p["dt_s"] is not None and p["dt_fraction"] is not None:
             raise InputError("dt_fraction", p["dt_fraction"],
                              f"auto when dt_s is given (dt_s={p['dt_s']!r}); give one of them")
@@ -303,7 +311,7 @@ class Case:
 
     def variant(self, params: Mapping[str, Any]) -> str:
         """``default``, or the parameters that differ from the defaults as ``name=value``,
-        sorted by name, comma-joined, floats in repr (DESIGN.md)."""
+        sorted by name, comma-joined, floats in repr (docs/contracts.md)."""
         params = self.resolve(params)
         diff = [f"{p.name}={p.format(params[p.name])}" for p in
                 sorted(self.parameters, key=lambda q: q.name) if params[p.name] != p.default]
@@ -436,17 +444,21 @@ class Case:
     def tolerance_for(self, observable: str, params: Mapping[str, Any]) -> Tolerance:
         return self.tolerances[observable]
 
-    def engine_differences(self, params: Mapping[str, Any], engine: str) -> Mapping[str, str]:
-        """observable -> reason, for the observables this engine's model cannot reproduce."""
-        return self.model_differences.get(engine, {})
+    def model_differences(self, params: Mapping[str, Any],
+                          models: Mapping[str, Any]) -> Mapping[str, str]:
+        """observable -> reason, for the observables an engine with these declared models
+        (``Engine.models``: key -> ModelChoice) cannot reproduce against the reference."""
+        return {}
 
     def checks(self, params: Mapping[str, Any], observables: Mapping[str, float | None],
-               engine: str, variant: str | None = None) -> list[Check]:
-        """One Check row per observable against its reference (plus the extra references)."""
+               engine: str, variant: str | None = None,
+               models: Mapping[str, Any] | None = None) -> list[Check]:
+        """One Check row per observable against its reference (plus the extra references);
+        ``models`` are the engine's declared models (:meth:`model_differences`)."""
         params = self.resolve(params)
         variant = variant or self.variant(params)
         refs = self.theory(params)
-        diffs = self.engine_differences(params, engine)
+        diffs = self.model_differences(params, models or {})
         pairs = [(o.name, refs.get(o.name, Reference(math.nan, valid=False,
                                                      reason="no reference")))
                  for o in self.observables] + self.extra_references(params)
@@ -462,6 +474,64 @@ class Case:
                                    tolerance=tol, not_comparable_reason=diffs.get(name, ""),
                                    not_measured_reason=self.not_measured.get(name, "")))
         return rows
+
+    # --- what the reports draw (comparisons.declarations) ------------------------------------
+    def teaching_sweeps(self) -> list[dict[str, str]]:
+        """The classic sweeps the default suite runs (lists of ``--set`` overrides)."""
+        return []
+
+    def focus(self, scenario: Scenario, params: Mapping[str, Any]) -> Focus | None:
+        """The sphere whose curves the figures and the curve checks follow
+        (:func:`default_focus`; a case overrides it when it knows better)."""
+        return default_focus(scenario)
+
+    def theory_curves(self, params: Mapping[str, Any], scenario: Scenario,
+                      focus: Focus | None) -> list[Curve]:
+        """The theory curves of a variant's figures: by default the elastic normal law of the
+        focus contact over the overlaps the case expects."""
+        curve = elastic_law_curve(scenario, focus)
+        return [curve] if curve is not None else []
+
+    def sweep_curves(self, param: str, fixed: Mapping[str, Any], values: Sequence[Any]
+                     ) -> list[SweepDeclaration]:
+        """For each observable, axis labels and the theory curves across a sweep of ``param``
+        over ``values`` (the other parameters ``fixed``): by default the case's own reference
+        (:meth:`theory`) on ``SWEEP_POINTS`` values spanning the sweep, where ``param`` is a
+        number; cases add the curves of alternative models."""
+        parameter = self._by_name.get(param)
+        numbers = sorted({float(v) for v in values if isinstance(v, int | float)
+                          and not isinstance(v, bool) and math.isfinite(float(v))})
+        curves: dict[str, list[Curve]] = {o.name: [] for o in self.observables}
+        if parameter is not None and parameter.kind == "float" and len(numbers) >= 2:
+            grid = [numbers[0] + (numbers[-1] - numbers[0]) * k / (SWEEP_POINTS - 1)
+                    for k in range(SWEEP_POINTS)]
+            ys: dict[str, list[float]] = {name: [] for name in curves}
+            for x in grid:
+                try:
+                    refs = self.theory({**fixed, param: x})
+                except (InputError, ArithmeticError, ValueError):
+                    refs = {}
+                for name in curves:
+                    ref = refs.get(name)
+                    ys[name].append(ref.value if ref is not None and ref.valid else math.nan)
+            for name, y in ys.items():
+                if any(math.isfinite(v) for v in y):
+                    curves[name].append(Curve("sweep", "theory (the case's reference)", grid, y,
+                                              "theory: the case's reference at each value"))
+        units = {o.name: o.unit for o in self.observables}
+        unit = parameter.unit if parameter is not None else ""
+        return [SweepDeclaration(param, name, dict(fixed), _label(param, unit),
+                                 _label(name, units[name]), tuple(found))
+                for name, found in curves.items()]
+
+    def declare_variant(self, params: Mapping[str, Any], variant: str,
+                        scenario: Scenario | None = None) -> VariantDeclaration:
+        """Focus and theory curves of one variant (built from ``params`` unless its scenario is
+        given), as data for the results."""
+        scenario = scenario if scenario is not None else self.build(params)
+        focus = self.focus(scenario, params)
+        return VariantDeclaration(variant, focus,
+                                  tuple(self.theory_curves(self.resolve(params), scenario, focus)))
 
     # --- descriptions --------------------------------------------------------------------
     def describe(self) -> dict[str, Any]:
@@ -513,12 +583,12 @@ def contact_law(p: Mapping[str, Any]) -> ContactLaw:
 
 
 def sphere_mass(p: Mapping[str, Any]) -> float:
-    return 4.0 / 3.0 * math.pi * p["radius_m"] ** 3 * p["density_kg_m3"]
+    return float(materials.sphere_mass(p["radius_m"], p["density_kg_m3"]))
 
 
 @dataclass(frozen=True)
 class ContactConstants:
-    """E*, G*, R*, m* of one contact (physics.md §0)."""
+    """E*, G*, R*, m* of one contact (docs/theory.md#effective-properties-of-a-contact)."""
 
     e_star: float
     g_star: float
@@ -581,3 +651,99 @@ def impact_omega(p: Mapping[str, Any], geometry: str, speed_m_s: float) -> float
 def expected_restitution(p: Mapping[str, Any]) -> float:
     return damping.expected_restitution(p["restitution"], p["damping_law"],
                                         p["tension_at_separation"])
+
+
+# --- the curves of interest and the elastic law, for the reports --------------------------------
+def _unit(vector) -> tuple[float, float, float]:
+    norm = math.sqrt(sum(float(c) * float(c) for c in vector))
+    return tuple(float(c) / norm for c in vector) if norm > 0 else (0.0, 0.0, 1.0)
+
+
+def _dot(a, b) -> float:
+    return sum(float(x) * float(y) for x, y in zip(a, b, strict=True))
+
+
+def default_focus(scenario: Scenario) -> Focus | None:
+    """The loaded sphere (the beam tip) when there are loads, else the first sphere that is not
+    fixed; along the load direction when it is loaded, else the normal of the nearest wall or
+    the line from the nearest unbonded sphere at t = 0 (whichever is closer), else against
+    gravity. On a slope (gravity not along the wall normal) the velocity is followed down the
+    slope. Cundall-damped (quasi-static) runs follow the displacement instead of the velocity."""
+    if not scenario.spheres:
+        return None
+    loaded = {ld.sphere_id for ld in scenario.loads}
+    sphere = next((s for s in scenario.spheres if s.id in loaded),
+                  next((s for s in scenario.spheres if not s.fixed), scenario.spheres[0]))
+    x0 = sphere.position_m
+    loads = [ld for ld in scenario.loads if ld.sphere_id == sphere.id]
+    wall = partner = None
+    best = math.inf
+    if not loads:
+        for w in scenario.walls:
+            gap = _dot([a - b for a, b in zip(x0, w.point_m, strict=True)],
+                       _unit(w.normal)) - sphere.radius_m
+            if gap < best:
+                best, wall = gap, w
+        bonded = {(b.i, b.j) for b in scenario.bonds} | {(b.j, b.i) for b in scenario.bonds}
+        for p in scenario.spheres:
+            if p.id == sphere.id or (sphere.id, p.id) in bonded:
+                continue
+            gap = math.dist(x0, p.position_m) - sphere.radius_m - p.radius_m
+            if gap < best:
+                best, wall, partner = gap, None, p
+    gravity = scenario.gravity_m_s2
+    g_norm = math.sqrt(_dot(gravity, gravity))
+    if wall is not None:
+        n = _unit(wall.normal)
+    elif partner is not None:
+        n = _unit([a - b for a, b in zip(x0, partner.position_m, strict=True)])
+    elif loads:
+        n = _unit(loads[0].direction)
+    elif g_norm > 0:
+        n = _unit([-g for g in gravity])
+    else:
+        n = (0.0, 0.0, 1.0)
+    v_dir = n
+    if wall is not None and g_norm > 0:
+        along = _dot(gravity, n)
+        tangential = [g - along * c for g, c in zip(gravity, n, strict=True)]
+        if math.sqrt(_dot(tangential, tangential)) > 1e-9 * g_norm:
+            v_dir = _unit(tangential)
+    return Focus(sphere.id, n, v_dir, wall_id=None if wall is None else wall.id,
+                 partner_id=None if partner is None else partner.id,
+                 quantity="displacement" if scenario.local_damping > 0.0 else "velocity")
+
+
+def focus_contact(scenario: Scenario, focus: Focus | None):
+    """(E*, R*) of the focus sphere's contact with its wall or partner, or None."""
+    if focus is None or (focus.wall_id is None and focus.partner_id is None):
+        return None
+    sphere = scenario.sphere(focus.sphere_id)
+    mine = scenario.material(sphere.material)
+    if focus.wall_id is not None:
+        other_material = next(w.material for w in scenario.walls if w.id == focus.wall_id)
+        other, r_star = scenario.material(other_material), sphere.radius_m
+    else:
+        partner = scenario.sphere(focus.partner_id)
+        other = scenario.material(partner.material)
+        r_star = float(materials.effective_radius(1.0 / sphere.radius_m, 1.0 / partner.radius_m))
+    e_star, _ = materials.contact_moduli(mine.youngs_modulus_Pa, mine.poisson_ratio,
+                                         other.youngs_modulus_Pa, other.poisson_ratio)
+    return e_star, r_star
+
+
+def elastic_law_curve(scenario: Scenario, focus: Focus | None, n: int = 200) -> Curve | None:
+    """F_el(δ) of the focus contact (own_solver.normal.normal_spring) over 0 ≤ δ ≤ 1.05 δ_max,
+    δ_max the largest overlap the case expects."""
+    contact = focus_contact(scenario, focus)
+    if contact is None or not scenario.max_overlap_m:
+        return None
+    e_star, r_star = contact
+    law = scenario.contact
+    hooke = law.normal_model == "hooke"
+    overlap = [1.05 * scenario.max_overlap_m * k / (n - 1) for k in range(n)]
+    k_n = law.normal_stiffness_N_m if hooke else math.nan
+    force = [float(normal_spring(hooke, k_n, e_star, r_star, d)[0]) for d in overlap]
+    formula = (f"Hooke F = k_n δ, k_n = {k_n:.4g} N/m" if hooke else
+               f"Hertz F = 4/3 E* √R* δ^3/2, E* = {e_star:.4g} Pa, R* = {r_star:.4g} m")
+    return Curve("force-overlap", "theory (elastic)", overlap, force, f"theory: {formula}")

@@ -1,5 +1,5 @@
 """``bonded_beam_break``: a straight chain of bonded spheres, loaded at the tip until the first
-bond breaks (physics.md §5).
+bond breaks (docs/theory.md#parallel-bonds).
 
 ``n_spheres`` spheres of radius R touch along +x (bond length L_b = 2R, N = n_spheres − 1
 parallel bonds of radius R̄ = ``bond_radius_ratio``·R); sphere 1 (the root) is fixed (clamped).
@@ -30,6 +30,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from comparisons import observables as obs
+from comparisons.declarations import Curve, Notes
+from own_solver.bonds import section_properties
 
 from ..errors import InputError
 from ..scenario import Bond, BondMaterial, Load, Scenario, Sphere
@@ -54,30 +56,15 @@ BREAK_MARGIN = 0.15  # the run ends when the load is (1 + BREAK_MARGIN) × the b
 DT_FRACTION = 0.5  # default time step as a fraction of dt_crit
 OUTPUTS_PER_PERIOD = 25
 
-#: load_mode -> engine -> observable -> why the engine's bond model is not comparable.
-MODEL_DIFFERENCES: dict[str, dict[str, dict[str, str]]] = {
-    "cantilever": {
-        "yade": {
-            "break_load_N": "YADE CohFrictPhys bonds break on normal and shear force only; the "
-                            "bending moment is capped plastically but never breaks a bond "
-                            "(physics.md §5.3), so the Potyondy-Cundall bending break does not "
-                            "apply",
-            "broken_bond_index": "YADE CohFrictPhys bonds do not break by bending moment "
-                                 "(physics.md §5.3); every bond carries the same shear force",
-        },
-        "lammps": {
-            "break_load_N": "LAMMPS BPM (bpm/rotational) breaks when f_r/f_rc + |f_s|/f_sc + "
-                            "|tau_b|/tau_bc + |tau_t|/tau_tc >= 1, an additive criterion, not "
-                            "Potyondy-Cundall's separate sigma and tau (physics.md §5.4); the "
-                            "additive criterion predicts {additive:.6g} N here",
-        },
-    },
-    "tension": {},
-}
+#: The engines' bond failure models (Engine.models["bond_failure"]) this case knows: the
+#: Potyondy–Cundall criterion of its reference, an additive interaction of the loads (LAMMPS
+#: BPM), or force-only failure (the bending moment never breaks a bond: YADE CohFrictPhys).
+REFERENCE_BOND_FAILURE = "potyondy_cundall"
 
 
 class BondedBeamBreak(Case):
     name = "bonded_beam_break"
+    order = 40
     description = ("A clamped chain of parallel-bonded spheres loaded at the tip (bending or "
                    "tension): static tip deflection, then the load and place of the first "
                    "bond break.")
@@ -124,6 +111,12 @@ class BondedBeamBreak(Case):
                     "break_load_N": "no bond broke before the end of the run",
                     "broken_bond_index": "no bond broke before the end of the run"}
     teaching_variants = ({"load_mode": "tension"},)
+    notes = Notes(
+        physics="A straight chain of N spheres joined by parallel bonds (Potyondy & Cundall "
+                "2004), root clamped. The tip force ramps up, is held until the motion has died "
+                "out (tip deflection), then ramps on until the first bond breaks.",
+        formula="δ_tip = P (N L_b)³ / (3 E I) · (1 − 1/(4N²)) + N P / (G A / L_b);  "
+                "tension: F_break = σ_c A;  bending: σ = F_n/A + |M| R̄ / I ≥ σ_c at the root")
 
     def validate(self, p: dict[str, Any]) -> None:
         if p["gravity_m_s2"] != 0.0:
@@ -223,7 +216,7 @@ class BondedBeamBreak(Case):
             delta = th.chain_tip_deflection(hold, c["n_bonds"], c["bond_length_m"], c["E"],
                                             c["nu"], c["bond_radius_m"])
         else:
-            area = math.pi * c["bond_radius_m"] ** 2
+            area = section_properties(c["bond_radius_m"])[0]
             delta = c["n_bonds"] * hold * c["bond_length_m"] / (c["E"] * area)
         p_break, criterion = self.break_load(p)
         if criterion == "bending":
@@ -251,16 +244,42 @@ class BondedBeamBreak(Case):
         return [("tip_deflection_m", Reference(eb, kind="theory:euler-bernoulli",
                                                informative=True, reason=why))]
 
-    def engine_differences(self, params, engine):
+    def model_differences(self, params, models):
+        """The bending break and the bond that breaks are Potyondy–Cundall's: an engine whose
+        bonds fail otherwise (its declared ``bond_failure``) is not comparable there. Tension
+        breaks every criterion alike (σ = F_n/A)."""
         p = self.resolve(params)
-        reasons = dict(MODEL_DIFFERENCES.get(p["load_mode"], {}).get(engine, {}))
-        if reasons and p["load_mode"] == "cantilever":
+        failure = models.get("bond_failure")
+        if p["load_mode"] != "cantilever" or failure is None \
+                or failure.name == REFERENCE_BOND_FAILURE:
+            return {}
+        why = (f"{failure.description}; the reference is the Potyondy–Cundall bending break "
+               "(separate σ and τ limits)")
+        if failure.name == "additive":
             c = self.chain(p)
             additive = th.additive_break_load(p["bond_tensile_strength_Pa"],
                                               p["bond_shear_strength_Pa"], c["bond_radius_m"],
                                               c["n_bonds"], c["bond_length_m"])
-            reasons = {k: v.format(additive=additive) for k, v in reasons.items()}
-        return reasons
+            return {"break_load_N": f"{why}; the additive criterion predicts {additive:.6g} N "
+                                    "here"}
+        return {"break_load_N": why,
+                "broken_bond_index": f"{failure.description}; every bond carries the same "
+                                     "shear force, so theory does not fix which breaks first"}
+
+    def theory_curves(self, params, scenario, focus):
+        """The static load–deflection line of the reference, δ = P · δ_ref/P_hold."""
+        p = self.resolve(params)
+        reference = self.theory(p)["tip_deflection_m"].value
+        hold = self.load_program(p)["hold_N"]
+        if not (math.isfinite(reference) and hold > 0):
+            return []
+        top = (1.0 + BREAK_MARGIN) * self.break_load(p)[0]
+        loads = [top * k / 49 for k in range(50)]
+        label = "exact discrete chain" if p["load_mode"] == "cantilever" else "N L_b / (E A)"
+        return [Curve("load-deflection", "theory (static, linear)",
+                      [x * reference / hold for x in loads], loads,
+                      f"theory: δ = P·{reference / hold:.4g} m/N ({label}, {reference:.4g} m at "
+                      f"{hold:.4g} N)")]
 
 
 def beam_observables(trajectory: Trajectory, scenario: Scenario) -> dict[str, float]:

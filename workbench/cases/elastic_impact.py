@@ -5,10 +5,15 @@ Geometry ``sphere_sphere``: two identical spheres on the x axis approach head-on
 plane z = 0 at ``velocity_m_s``. Both start with a gap closed in a tenth of the contact time.
 
 Defaults: Chung & Ooi (2011) test 1, glass (E = 4.8e10 Pa, ν = 0.2, ρ = 2800 kg/m³, R = 10 mm,
-±10 m/s): δ_max = 274.11 µm, F_max = 10.697 kN, t_c = 40.34 µs (physics.md §1.1). The time step
-is t_c/200 (F_max sampled to 0.002 %, physics.md §1.2), the run 1.3 t_c: about 260 steps.
+±10 m/s): δ_max = 274.11 µm, F_max = 10.697 kN, t_c = 40.34 µs
+(docs/theory.md#chung-and-ooi-normal-impact-numbers). The time step
+is t_c/200 (F_max sampled to 0.002 %, docs/theory.md#achievable-accuracy-of-a-sampled-impact), the
+run 1.3 t_c: about 260 steps.
 
-References (physics.md §1, §2): elastic Hertz/Hooke closed forms; with e < 1 the exact damped
+References (docs/theory.md#elastic-normal-impact,
+docs/theory.md#damping-from-the-coefficient-of-restitution): elastic Hertz/Hooke closed forms; with
+e < 1
+the exact damped
 impact of :func:`theory.scaled_contact` (the same damping law the engines are given, clamped or
 not). With gravity on the wall geometry the reference includes it (the impact speed includes the
 fall through the gap, and gravity acts during the contact).
@@ -21,15 +26,18 @@ from collections.abc import Mapping
 from typing import Any
 
 from comparisons import observables as obs
+from comparisons.declarations import Curve, Notes
 
 from ..scenario import Scenario, Sphere, Wall
 from ..trajectory import Trajectory
+from . import theory as th
 from .base import (
     PHYSICAL,
     Case,
     Observable,
     Parameter,
     Tolerance,
+    contact_constants,
     contact_law,
     impact_numbers,
     impact_omega,
@@ -42,10 +50,14 @@ from .base import (
 PRE_CONTACT = 0.1
 #: The run continues this fraction of the contact time after the contact ends.
 POST_CONTACT = 0.2
+#: The teaching sweeps: impact speeds (m/s) and time-step fractions of dt_crit.
+IMPACT_SPEEDS = ("0.1", "0.3", "1.0", "3.0", "10.0")
+DT_FRACTIONS = ("0.1", "0.05", "0.025", "0.0125")
 
 
 class ElasticImpact(Case):
     name = "elastic_impact"
+    order = 10
     description = ("Head-on normal impact, sphere-sphere or sphere-wall, against the Hertz "
                    "(Hooke) closed forms: contact time, largest overlap and force, rebound.")
     common_defaults = {"radius_m": 0.01, "density_kg_m3": 2800.0, "youngs_modulus_Pa": 4.8e10,
@@ -79,6 +91,34 @@ class ElasticImpact(Case):
         {"normal_model": "hooke", "normal_stiffness_N_m": "30000000.0"},
         {"dt_fraction": "1.5", "force_dt": "true"},
     )
+    notes = Notes(
+        physics="Two identical spheres approach head-on, each at v (relative speed 2v), or one "
+                "sphere hits a rigid wall at v. Without damping the Hertz contact is a nonlinear "
+                "elastic spring: the sphere comes back at the speed it arrived, and the "
+                "force–time curve is symmetric about its peak at t_c/2.",
+        formula="F = 4/3 E* √R* δ^{3/2};  δ_max = (15 m* v² / (16 E* √R*))^{2/5};  "
+                "F_max = 4/3 E* √R* δ_max^{3/2};  t_c = 2.868 (m*² / (R* E*² v))^{1/5}")
+
+    def teaching_sweeps(self):
+        """Hertz contact time against impact speed (t_c ∝ v^(−1/5)), and the time-step
+        convergence of the impact (velocity Verlet's second order in F_max and δ_max)."""
+        speed = [{"geometry": "sphere_wall", "velocity_m_s": v} for v in IMPACT_SPEEDS]
+        convergence = [{"geometry": "sphere_wall", "dt_fraction": f} for f in DT_FRACTIONS]
+        return speed + convergence
+
+    def theory_curves(self, params, scenario, focus):
+        """The elastic law over the expected overlaps and, for an undamped Hertz impact without
+        gravity, its force–time curve from the first touch (theory.hertz_impact_history)."""
+        curves = super().theory_curves(params, scenario, focus)
+        if (params["normal_model"] == "hertz" and params["restitution"] == 1.0
+                and params["gravity_m_s2"] == 0.0):
+            speed, gap = self._speeds(params)
+            c = contact_constants(params, params["geometry"])
+            t, _, force = th.hertz_impact_history(c.e_star, c.r_star, c.m_star, speed)
+            touch = gap / speed
+            curves.append(Curve("force-time", "Hertz (undamped ODE)", [touch + x for x in t],
+                                force, "theory: undamped Hertz impact from the first touch"))
+        return curves
 
     # --- geometry ------------------------------------------------------------------------
     def _speeds(self, p: Mapping[str, Any]) -> tuple[float, float]:

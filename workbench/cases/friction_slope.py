@@ -1,4 +1,5 @@
-"""``friction_slope``: a sphere released on an incline rolls or slides (physics.md §4).
+"""``friction_slope``: a sphere released on an incline rolls or slides
+(docs/theory.md#friction-slope-and-rolling).
 
 The wall is the plane z = 0 (normal +z); gravity is tilted by ``slope_deg`` about the y axis,
 g (sin θ, 0, −cos θ), so "down the slope" is +x and the rolling axis +y. The sphere starts at
@@ -22,6 +23,9 @@ from typing import Any
 import numpy as np
 
 from comparisons import observables as obs
+from comparisons.declarations import Curve, Notes
+from own_solver.normal import hertz_tangent_stiffness
+from own_solver.tangential import mindlin_stiffness
 
 from ..errors import InputError
 from ..scenario import Scenario, Sphere, Wall
@@ -46,10 +50,13 @@ FIT_WINDOW = (0.3, 1.0)
 N_PERIODS = 50
 #: Slip tolerance (abs): this fraction of the reference along-slope speed at the end.
 SLIP_TOLERANCE_FRACTION = 0.005
+#: The teaching sweep's friction coefficients (at 30°: rolling for μ ≥ tan θ / 3.5 = 0.165).
+FRICTION_VALUES = ("0.05", "0.1", "0.15", "0.2", "0.3", "0.5")
 
 
 class FrictionSlope(Case):
     name = "friction_slope"
+    order = 30
     description = ("A sphere released at rest on an incline: it rolls (5/7 g sin θ) or slides "
                    "(g(sin θ − μ cos θ)); acceleration, spin-up and contact-point slip.")
     common_defaults = {"radius_m": 0.01, "density_kg_m3": 2800.0, "youngs_modulus_Pa": 4.8e10,
@@ -73,6 +80,28 @@ class FrictionSlope(Case):
                   "slip_velocity_m_s": Tolerance(0.0, "abs")}
     steps_per_contact = 100
     teaching_variants = ({"friction": "0.1"}, {"rolling_friction": "0.1"})
+    notes = Notes(
+        physics="A sphere starts at rest on a flat wall under tilted gravity. It rolls without "
+                "slip while the friction it needs, 2/7 m g sin θ, is available; otherwise it "
+                "slides and spins up.",
+        formula="a = 5/7 g sin θ  if tan θ ≤ 3.5 μ;   a = g (sin θ − μ cos θ) otherwise "
+                "(α = 5/2 μ g cos θ / R)")
+
+    def teaching_sweeps(self):
+        """Acceleration against friction across the roll/slide threshold tan θ = 3.5 μ."""
+        return [{"friction": mu} for mu in FRICTION_VALUES]
+
+    def theory_curves(self, params, scenario, focus):
+        """The elastic law of the resting contact, and v = a t down the slope (the sphere
+        starts at rest)."""
+        curves = super().theory_curves(params, scenario, focus)
+        a = self.theory(params)["acceleration_m_s2"]
+        if a.valid and math.isfinite(a.value):
+            t = [scenario.duration_s * k / 99 for k in range(100)]
+            curves.append(Curve("velocity-time", f"theory a = {a.value:.5g} m/s²", t,
+                                [a.value * x for x in t],
+                                f"theory: v = a t with a = {a.value:.6g} m/s²"))
+        return curves
 
     def validate(self, p: dict[str, Any]) -> None:
         if p["gravity_m_s2"] <= 0.0:
@@ -95,8 +124,9 @@ class FrictionSlope(Case):
             s_n = k_t = p["normal_stiffness_N_m"]
         else:
             c = contact_constants(p, "sphere_wall")
-            a = math.sqrt(c.r_star * self.static_overlap(p))
-            s_n, k_t = 2.0 * c.e_star * a, 8.0 * c.g_star * a
+            overlap = self.static_overlap(p)
+            s_n = hertz_tangent_stiffness(c.e_star, c.r_star, overlap)
+            k_t = mindlin_stiffness(c.g_star, c.r_star, overlap)
         return math.sqrt(s_n / m), math.sqrt(3.5 * k_t / m)
 
     def time_scale(self, params):

@@ -6,24 +6,31 @@ moving down at ``velocity_m_s``, under gravity along −z. Impact speed v = √(
 
 Defaults: Chung & Ooi (2011) test 3, alumina (E = 3.8e11 Pa, ν = 0.23, ρ = 4000 kg/m³,
 R = 2.5 mm) at 3.9 m/s with e = 0.5, released 0.1 mm above the wall: the elastic contact time is
-6.105 µs (physics.md §1.1), the damped one about 6.6 µs; the time step is t_c/200 and the whole
+6.105 µs (docs/theory.md#chung-and-ooi-normal-impact-numbers), the damped one about 6.6 µs; the
+time step is t_c/200 and the whole
 run (fall through the gap, contact, 20 % more) about 1 300 steps. (A drop from centimetres at
 rest is a valid teaching variant but costs millions of steps at this stiffness.)
 
 References: e itself where the engine reproduces it (``clamp_corrected``, or ``standard`` with
 tension), the clamped value of the standard law otherwise (damping.expected_restitution:
 0.5 → 0.5503); the contact time of the exact damped impact (Hertz: the scaled ODE solved to
-1e-12, reproducing physics.md §2.2's t_c(e)/t_c(1); Hooke: the linear dashpot). Gravity acts
-during the contact and slows the rebound, by about 0.8 g t_c / v in e (physics.md §2.2: the
+1e-12, reproducing docs/theory.md#hertz-with-the-tangent-stiffness-dashpot's t_c(e)/t_c(1); Hooke:
+the linear dashpot). Gravity acts
+during the contact and slows the rebound, by about 0.8 g t_c / v in e
+(docs/theory.md#hertz-with-the-tangent-stiffness-dashpot: the
 measured e becomes velocity dependent), so with gravity both references are those of the same
 impact ODE with gravity included; without gravity e is the closed form.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
+
+from comparisons.declarations import Curve, Notes
+from own_solver.damping import clamped_restitution, zeta_from_restitution
 
 from ..errors import InputError
 from ..scenario import Scenario, Sphere, Wall
@@ -44,10 +51,20 @@ from .base import (
 from .elastic_impact import impact_observables
 
 POST_CONTACT = 0.2
+#: The teaching sweep: e = 0.1 ... 1 at zero gravity in three arms — tension allowed with the
+#: standard law (measured e = e, the identity), clamped with the standard law (the inflated e
+#: of the clamped dashpot: 0.5 → 0.5503) and clamped with clamp_corrected (the identity again).
+RESTITUTION_VALUES = ("0.1", "0.3", "0.5", "0.7", "0.9", "1.0")
+RESTITUTION_ARMS = (
+    {"damping_law": "standard", "tension_at_separation": "true"},
+    {"damping_law": "standard", "tension_at_separation": "false"},
+    {"damping_law": "clamp_corrected", "tension_at_separation": "false"},
+)
 
 
 class RestitutionDrop(Case):
     name = "restitution_drop"
+    order = 20
     description = ("A sphere dropped onto a rigid wall: restitution and contact time of the "
                    "first impact against the damping law it was given.")
     common_defaults = {"radius_m": 0.0025, "density_kg_m3": 4000.0, "youngs_modulus_Pa": 3.8e11,
@@ -76,6 +93,44 @@ class RestitutionDrop(Case):
         {"restitution": "0.8"},
         {"normal_model": "hooke", "normal_stiffness_N_m": "60000000.0"},
     )
+    notes = Notes(
+        physics="A sphere falls onto a wall. The dashpot is set from the restitution e by the "
+                "damping law; the measured e is the normal speed at the interpolated end of the "
+                "first contact over that at its start. With the force clamped at zero (no "
+                "attraction) the standard law rebounds too fast; clamp_corrected inverts the "
+                "clamped restitution so every engine hits e.",
+        formula="standard: ζ(e) = −ln e / √(π² + ln² e), c_n = 2√(5/6) ζ √(m* S_n) (Hertz), "
+                "2 ζ √(m* k_n) (Hooke); clamped standard 0.5 → 0.5503; gravity during the "
+                "contact included in the reference")
+
+    def teaching_sweeps(self):
+        return [{"gravity_m_s2": "0.0", "drop_height_m": "0.0", "restitution": e, **arm}
+                for arm in RESTITUTION_ARMS for e in RESTITUTION_VALUES]
+
+    def sweep_curves(self, param, fixed, values):
+        """The reference of the sweep's damping arm, and — for e_out against e_in — the
+        identity and the clamped standard law's inflated e (damping.clamped_restitution of
+        ζ(e)), the two answers an engine can give."""
+        declared = super().sweep_curves(param, fixed, values)
+        if param != "restitution":
+            return declared
+        numbers = sorted(float(v) for v in values if isinstance(v, int | float))
+        grid = [max(numbers[0], 0.05) + (numbers[-1] - max(numbers[0], 0.05)) * k / 99
+                for k in range(100)] if len(numbers) >= 2 else []
+        out = []
+        for sweep in declared:
+            if sweep.observable == "restitution_measured" and grid:
+                inflated = [float(clamped_restitution(zeta_from_restitution(e))) for e in grid]
+                extra = (Curve("sweep", "identity e_out = e_in", grid, grid,
+                               "grey: identity (clamp-corrected or tension allowed)", "identity"),
+                         Curve("sweep", "clamped, standard law", grid, inflated,
+                               "purple: the standard ln-e law with the force clamped at zero "
+                               "(0.5 → 0.5503)", "alternative"))
+                sweep = dataclasses.replace(sweep, x_label="e_in (requested restitution)",
+                                            y_label="e_out (measured)",
+                                            curves=sweep.curves + extra)
+            out.append(sweep)
+        return out
 
     def validate(self, p: dict[str, Any]) -> None:
         if p["velocity_m_s"] == 0.0 and (p["drop_height_m"] == 0.0 or p["gravity_m_s2"] == 0.0):

@@ -1,15 +1,18 @@
 """``settling``: N spheres dropped from a jittered cubic lattice settle under gravity in an open
-box; the bed they form is compared between engines statistically (engines.md §6 set-up).
+box; the bed they form is compared between engines statistically
+(docs/engines.md#throughput-benchmark set-up).
 
 Geometry. n = the smallest integer with n³ ≥ ``n_particles``; the spheres fill an n × n × n cubic
 lattice of spacing a = ``lattice_spacing_m`` from the bottom layer up, row by row (so N = n³ is
-the full cube of engines.md §6 and any other N leaves the top layer partly filled). Centres sit at
+the full cube of docs/engines.md#throughput-benchmark and any other N leaves the top layer partly
+filled). Centres sit at
 ((i + ½) a, (j + ½) a, (k + ½) a), each coordinate jittered uniformly by ±``jitter`` (a − 2R)/2
 (numpy's default generator seeded with ``seed``), so no two spheres and no sphere and wall touch
 at the start. The box is five rigid planar walls, axis-aligned: the floor z = 0 and the side walls
 x = 0, x = n a, y = 0, y = n a; the top is open. Gravity is −z.
 
-Defaults (engines.md §6): R = 1 mm, ρ = 2500 kg/m³, E = 1e7 Pa, ν = 0.3, e = 0.5, μ = 0.5, Hertz,
+Defaults (docs/engines.md#throughput-benchmark): R = 1 mm, ρ = 2500 kg/m³, E = 1e7 Pa, ν = 0.3, e =
+0.5, μ = 0.5, Hertz,
 rigid walls, a = 2.2 mm, N = 1000; dt = 1e-5 s (see ``default_dt``); the run lasts the free-fall
 time of the top of the lattice plus ``SETTLE_TIME_S`` (0.25 s at N = 1000); a frame every 10 ms.
 
@@ -44,7 +47,7 @@ References: there is no closed form for a poured bed, so the bed observables hav
 tolerances below, comparisons/pairwise.py); ``packing_fraction`` is also checked against the
 random-packing range 0.55–0.64 (random loose to random close packing of frictional spheres,
 ``theory:random-packing``), and ``kinetic_energy_ratio`` against 0 (at rest). Single-sphere
-curves are not compared (the scenario's ``curves_not_comparable`` label, comparisons/curves.py).
+curves are not compared (the case declares its focus not comparable: ``Settling.focus``).
 
 Tolerances (statistical). The engines' beds diverge from round-off on (a chaotic many-body
 system), so two engines' runs of the same seed are as different as two seeds: each run is an
@@ -63,6 +66,7 @@ enough), and between engines with the same abs tolerance.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -71,6 +75,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from comparisons.checks import Check, make_check
+from comparisons.declarations import Notes
+from own_solver.materials import sphere_volume
 
 from ..errors import InputError
 from ..scenario import Scenario, Sphere, Wall
@@ -90,7 +96,7 @@ from .base import (
     wall_material,
 )
 
-#: engines.md §6: the throughput set-up's time step.
+#: docs/engines.md#throughput-benchmark: the throughput set-up's time step.
 DEFAULT_DT_S = 1e-5
 #: ... within this fraction of dt_crit (``Settling.default_dt`` says why it is not 0.5).
 DT_FRACTION = 0.9
@@ -137,6 +143,7 @@ def lattice_size(n_particles: int) -> int:
 
 class Settling(Case):
     name = "settling"
+    order = 90
     description = ("N spheres dropped from a jittered cubic lattice settle under gravity in an "
                    "open box of five walls; bed height, packing, coordination and kinetic "
                    "energy compared between engines (statistically). Also the `bench` scenario.")
@@ -180,6 +187,20 @@ class Settling(Case):
     not_measured = {"packing_fraction": "the interior sampling box is empty (lattice too "
                                         "narrow or bed too low)",
                     "settling_time_s": "the kinetic energy never fell below the threshold"}
+    notes = Notes(
+        physics="N spheres fall from a jittered cubic lattice into an open box and settle "
+                "into a random bed. The bed is chaotic: engines diverge from round-off on, so "
+                "each run is an independent sample of the same bed statistics, and they are "
+                "compared statistically (tolerances 3√2 σ of 12 measured runs), not sphere by "
+                "sphere.",
+        formula="no closed form for a poured bed; packing fraction within random loose to "
+                "random close packing, 0.55–0.64; kinetic energy at the end ≈ 0 (at rest)")
+
+    def focus(self, scenario, params):
+        """The first sphere, its curves declared not comparable between engines (chaos)."""
+        focus = super().focus(scenario, params)
+        return None if focus is None else dataclasses.replace(
+            focus, not_comparable=CURVES_NOT_COMPARABLE)
 
     # --- parameters ----------------------------------------------------------------------
     def validate(self, p: dict[str, Any]) -> None:
@@ -241,7 +262,7 @@ class Settling(Case):
             gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]),
             max_overlap_m=self.expected_overlap(p), max_contacts=MAX_CONTACTS,
             force_dt=p["force_dt"],
-            labels=(("case", self.name), ("curves_not_comparable", CURVES_NOT_COMPARABLE)))
+            labels=(("case", self.name),))
 
     # --- time ----------------------------------------------------------------------------
     def time_scale(self, params):
@@ -254,7 +275,8 @@ class Settling(Case):
         return th.hertz_impact(c.e_star, c.r_star, c.m_star, v).contact_time_s
 
     def default_dt(self, params, estimate):
-        """engines.md §6's 1e-5 s, or ``DT_FRACTION`` of the critical step when that is smaller.
+        """docs/engines.md#throughput-benchmark 1e-5 s, or ``DT_FRACTION`` of the critical step
+        when that is smaller.
 
         1e-5 s resolves the hardest settling impact (the lattice top's free-fall speed,
         about 0.66 m/s at N = 1000) with ~25 steps, fewer than the 100 the impact cases use:
@@ -307,9 +329,9 @@ class Settling(Case):
         refs["kinetic_energy_ratio"] = Reference(0.0)
         return refs
 
-    def checks(self, params, observables, engine, variant=None) -> list[Check]:
+    def checks(self, params, observables, engine, variant=None, models=None) -> list[Check]:
         """The theory:none rows, plus the packing fraction against the random-packing range."""
-        rows = super().checks(params, observables, engine, variant)
+        rows = super().checks(params, observables, engine, variant, models)
         p = self.resolve(params)
         low, high = RANDOM_PACKING_RANGE
         interior = self.box_width(p) - 2 * WALL_MARGIN_DIAMETERS * 2 * p["radius_m"]
@@ -361,7 +383,7 @@ def _unit_ball_grid(n: int) -> np.ndarray:
 def volume_in_box(pos: np.ndarray, radius: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
     """Total sphere volume inside the axis-aligned box [lo, hi]: whole spheres exactly, cut ones
     by the fraction of a regular grid over the sphere that falls inside."""
-    vol = 4.0 / 3.0 * math.pi * radius ** 3
+    vol = sphere_volume(radius)
     inside = np.all((pos - radius[:, None] >= lo) & (pos + radius[:, None] <= hi), axis=1)
     outside = np.any((pos + radius[:, None] <= lo) | (pos - radius[:, None] >= hi), axis=1)
     total = float(vol[inside].sum())

@@ -1,14 +1,16 @@
 """Closed forms (and exact numerical solutions where no closed form exists) for the cases.
 
-Sources are physics.md sections, quoted in each docstring. Everything is in SI.
+Sources are docs/theory.md sections, quoted in each docstring. Everything is in SI.
 
-Normal impact (physics.md §1, §2). With relative normal speed v, effective mass m*, radius R*
+Normal impact (docs/theory.md#elastic-normal-impact,
+docs/theory.md#damping-from-the-coefficient-of-restitution). With relative normal speed v, effective
+mass m*, radius R*
 and modulus E*:
 
 * Hertz, elastic: δ_max = [15 m* v² / (16 E* √R*)]^{2/5}, F_max = 4/3 E* √R* δ_max^{3/2},
   t_c = C δ_max / v with C = 2∫₀¹ dx/√(1 − x^{5/2}) = (4/5) B(2/5, 1/2) = 2.9432;
 * Hooke, elastic: t_c = π √(m*/k), δ_max = v √(m*/k), F_max = k δ_max;
-* damped, in the scaled variables of :func:`scaled_contact`: the damping law of DESIGN.md,
+* damped, in the scaled variables of :func:`scaled_contact`: the damping law of docs/contracts.md,
   F = F_el + γ_n δ̇ with γ_n = 2 ζ √(m* k) (Hooke) or γ_n = 2 √(5/6) ζ √(m* S_n),
   S_n = 2 E* √(R* δ) (Hertz), the force clamped at zero or not. The scaled equations are
   integrated once per (model, ζ, clamped, gravity) with solve_ivp (DOP853, rtol 1e-12) and
@@ -27,10 +29,12 @@ from functools import lru_cache
 
 import numpy as np
 
+from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.materials import contact_moduli
+from own_solver.normal import hertz_force
 
 __all__ = ["HERTZ_TC_CONSTANT", "ImpactNumbers", "NoRebound", "ScaledContact", "contact_moduli",
-           "hertz_impact", "hooke_impact", "scaled_contact",
+           "hertz_impact", "hertz_impact_history", "hooke_impact", "scaled_contact",
            "damped_impact", "hertz_static_overlap", "Incline", "incline",
            "chain_tip_deflection", "euler_bernoulli_tip_deflection", "chain_direct_solve",
            "chain_natural_frequency", "bending_break_load", "tension_break_load",
@@ -53,11 +57,30 @@ class ImpactNumbers:
 
 
 def hertz_impact(e_star: float, r_star: float, m_star: float, v: float) -> ImpactNumbers:
-    """Elastic Hertz impact, physics.md §1."""
+    """Elastic Hertz impact, docs/theory.md#elastic-normal-impact."""
     d_max = (15.0 * m_star * v * v / (16.0 * e_star * math.sqrt(r_star))) ** 0.4
-    f_max = 4.0 / 3.0 * e_star * math.sqrt(r_star) * d_max**1.5
+    f_max = float(hertz_force(e_star, r_star, d_max))
     t_c = HERTZ_TC_CONSTANT * d_max / v
     return ImpactNumbers(t_c, d_max, f_max, 1.0, t_c)
+
+
+def hertz_impact_history(e_star: float, r_star: float, m_star: float, v: float, n: int = 400
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, δ(t), F(t)) of the undamped Hertz impact from the first touch, m* δ'' = −F(δ),
+    δ(0) = 0, δ'(0) = v, F the Hertz law (own_solver.normal.hertz_force), over 1.05 t_c."""
+    from scipy.integrate import solve_ivp
+
+    numbers = hertz_impact(e_star, r_star, m_star, v)
+    t_end = 1.05 * numbers.contact_time_s
+
+    def rhs(_t, y):
+        return [y[1], -float(hertz_force(e_star, r_star, max(y[0], 0.0))) / m_star]
+
+    sol = solve_ivp(rhs, (0.0, t_end), [0.0, v], dense_output=True, rtol=1e-10,
+                    atol=1e-14 * max(numbers.max_overlap_m, 1e-30))
+    t = np.linspace(0.0, t_end, n)
+    overlap = np.clip(sol.sol(t)[0], 0.0, None)
+    return t, overlap, np.array([float(hertz_force(e_star, r_star, d)) for d in overlap])
 
 
 def hooke_impact(k: float, m_star: float, v: float) -> ImpactNumbers:
@@ -78,7 +101,8 @@ class ScaledContact:
 
 
 def lsd_contact_time(zeta: float, clamped: bool) -> float:
-    """Closed-form scaled contact time ω₀ t_c of the linear spring–dashpot (physics.md §2.1):
+    """Closed-form scaled contact time ω₀ t_c of the linear spring–dashpot
+    (docs/theory.md#the-linear-spring-dashpot):
     π/√(1 − ζ²) with tension; clamped (ζ < 1/√2 … 1): separation at the phase
     φ = π − atan2(2ζs, 1 − 2ζ²), s = √(1 − ζ²), then free flight until the overlap closes."""
     if not clamped:
@@ -107,7 +131,7 @@ def scaled_contact(model: str, zeta: float, clamped: bool, gravity: float = 0.0
     Hooke (τ = ω₀ t, x = δ ω₀/v, force unit k v/ω₀): x'' = −(x + 2ζ x') + G.
     Hertz (x = δ/δ₀, τ = t v/δ₀ with δ₀ the elastic δ_max, force unit m* v²/δ₀):
     x'' = −(5/4 x^{3/2} + (5/2) ζ x^{1/4} x') + G — the coefficient 5/2 = 2√(5/6)·√(15/8) is the
-    DESIGN.md law γ_n = 2√(5/6) ζ √(m* S_n) in these units.
+    docs/contracts.md law γ_n = 2√(5/6) ζ √(m* S_n) in these units.
     ``gravity`` G is the body force pressing the sphere onto the wall in those units (Hertz:
     g δ₀/v², Hooke: g/(v ω₀)); it acts through the free flight after separation too, so the
     restitution and contact time are those a drop under gravity measures at the overlap's zero
@@ -207,11 +231,11 @@ def damped_impact(model: str, zeta: float, clamped: bool, *, m_star: float, v: f
 
 
 def hertz_static_overlap(force_N: float, e_star: float, r_star: float) -> float:
-    """δ₀ with 4/3 E* √R* δ₀^{3/2} = F (physics.md §4.1)."""
-    return (force_N / (4.0 / 3.0 * e_star * math.sqrt(r_star))) ** (2.0 / 3.0)
+    """δ₀ with 4/3 E* √R* δ₀^{3/2} = F (docs/theory.md#sphere-on-an-incline)."""
+    return (force_N / float(hertz_force(e_star, r_star, 1.0))) ** (2.0 / 3.0)
 
 
-# --- incline, physics.md §4 -------------------------------------------------------------------
+# --- incline, docs/theory.md#friction-slope-and-rolling -------------------------------------------
 @dataclass(frozen=True)
 class Incline:
     regime: str  # "rolling", "sliding" or "static"
@@ -223,7 +247,7 @@ class Incline:
 
 def incline(slope_deg: float, friction: float, rolling_friction: float, gravity_m_s2: float,
             radius_m: float) -> Incline:
-    """Solid sphere (I = 2/5 m R²) released on an incline, physics.md §4.1–4.2.
+    """Solid sphere (I = 2/5 m R²) released on an incline, docs/theory.md#sphere-on-an-incline.
 
     Rolling resistance μ_r (torque μ_r R N against the rolling): static if tan θ ≤ μ_r;
     rolling without slip if tan θ ≤ (7μ − 5μ_r)/2, a = 5/7 g (sin θ − μ_r cos θ), α = a/R;
@@ -250,22 +274,27 @@ def incline(slope_deg: float, friction: float, rolling_friction: float, gravity_
     return Incline("sliding", a, alpha, a - alpha * radius_m)
 
 
-# --- bonded chain, physics.md §5 --------------------------------------------------------------
+# --- bonded chain, docs/theory.md#parallel-bonds --------------------------------------------------
 def _section(bond_radius_m: float) -> tuple[float, float, float]:
-    """A = πR̄², I = πR̄⁴/4, J = πR̄⁴/2."""
-    r = bond_radius_m
-    return math.pi * r * r, math.pi * r**4 / 4.0, math.pi * r**4 / 2.0
+    """A, I, J of the bond (own_solver.bonds.section_properties)."""
+    return tuple(float(x) for x in section_properties(bond_radius_m))
+
+
+def _bond_stiffnesses(youngs_modulus_Pa, poisson_ratio, bond_radius_m, bond_length_m):
+    """(axial, shear, twisting, bending) stiffness of one bond (own_solver.bonds)."""
+    return tuple(float(x) for x in bond_stiffnesses(youngs_modulus_Pa, poisson_ratio,
+                                                    bond_radius_m, bond_length_m))
 
 
 def chain_tip_deflection(load_N: float, n_bonds: int, bond_length_m: float,
                          youngs_modulus_Pa: float, poisson_ratio: float,
                          bond_radius_m: float) -> float:
-    """Exact static tip deflection of a clamped chain of N parallel bonds (physics.md §5.2):
+    """Exact static tip deflection of a clamped chain of N parallel bonds
+    (docs/theory.md#bonded-chain-as-a-cantilever):
     δ = P (N L_b)³/(3EI) (1 − 1/(4N²)) + N P/K_s, K_s = G A / L_b."""
-    area, inertia, _ = _section(bond_radius_m)
-    shear = youngs_modulus_Pa / (2.0 * (1.0 + poisson_ratio))
+    _, inertia, _ = _section(bond_radius_m)
     n, lb = n_bonds, bond_length_m
-    k_s = shear * area / lb
+    k_s = _bond_stiffnesses(youngs_modulus_Pa, poisson_ratio, bond_radius_m, lb)[1]
     return (load_N * (n * lb) ** 3 / (3.0 * youngs_modulus_Pa * inertia)
             * (1.0 - 1.0 / (4.0 * n * n)) + n * load_N / k_s)
 
@@ -281,10 +310,8 @@ def _chain_matrices(n_bonds: int, bond_length_m: float, youngs_modulus_Pa: float
                     poisson_ratio: float, bond_radius_m: float):
     """Planar bending stiffness of the chain (DOFs v, θ of each free sphere; sphere 0
     clamped): shear s = v_b − v_a − (L_b/2)(θ_a + θ_b), K_s = GA/L_b; bending k_b = EI/L_b."""
-    area, inertia, _ = _section(bond_radius_m)
-    shear = youngs_modulus_Pa / (2.0 * (1.0 + poisson_ratio))
     lb = bond_length_m
-    k_s, k_b = shear * area / lb, youngs_modulus_Pa * inertia / lb
+    _, k_s, _, k_b = _bond_stiffnesses(youngs_modulus_Pa, poisson_ratio, bond_radius_m, lb)
     ndof = 2 * (n_bonds + 1)
     K = np.zeros((ndof, ndof))
     for a in range(n_bonds):
@@ -323,8 +350,8 @@ def chain_natural_frequency(mode: str, n_bonds: int, bond_length_m: float,
                             bond_radius_m)
         M = np.diag([sphere_mass_kg, sphere_inertia_kg_m2] * n_bonds)
     elif mode == "tension":
-        area, _, _ = _section(bond_radius_m)
-        k = youngs_modulus_Pa * area / bond_length_m
+        k = _bond_stiffnesses(youngs_modulus_Pa, poisson_ratio, bond_radius_m,
+                              bond_length_m)[0]
         K = np.zeros((n_bonds + 1, n_bonds + 1))
         for a in range(n_bonds):
             K[np.ix_([a, a + 1], [a, a + 1])] += k * np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -356,7 +383,8 @@ def shear_break_load(shear_strength_Pa: float, bond_radius_m: float) -> float:
 
 def additive_break_load(tensile_strength_Pa: float, shear_strength_Pa: float,
                         bond_radius_m: float, n_bonds: int, bond_length_m: float) -> float:
-    """LAMMPS BPM's additive criterion for the cantilever root bond (physics.md §5.4):
+    """LAMMPS BPM's additive criterion for the cantilever root bond
+    (docs/theory.md#lammps-bpm-bonds):
     |f_s|/f_sc + |τ_b|/τ_bc = 1 with f_sc = τ_c A, τ_bc = σ_c I/R̄, i.e.
     1/P = 1/(τ_c A) + 1/P_bending."""
     return 1.0 / (1.0 / shear_break_load(shear_strength_Pa, bond_radius_m)

@@ -1,5 +1,6 @@
 """The engine registry: one place lists the engines; each is imported lazily, and one that
-cannot load is recorded with its reason instead of breaking the others (STYLE.md habit 3).
+cannot load is recorded with its reason instead of breaking the others (an engine that cannot load
+never breaks the others).
 """
 
 from __future__ import annotations
@@ -9,7 +10,8 @@ import importlib
 
 from ..errors import InputError
 from ..profile import Config, load_config
-from .base import Availability, Engine, InputBundle, RunRecord, Support
+from .base import Availability, Engine, InputBundle, Support
+from .process import RunRecord
 
 ENGINE_NAMES: tuple[str, ...] = ("own", "liggghts", "yade", "lammps")
 

@@ -1,47 +1,46 @@
-"""What every engine adapter is made of: render (pure), run (the only step that spawns a
-process), read (the standard tables), plus availability, support and native parameters.
+"""The shape of every engine adapter: plan → render → run → read.
 
-An adapter is a small subclass of :class:`Engine` in its own module. The base class holds only
-the mechanics that are the same for every engine: writing the bundle, launching the command
-with its process group, the exit-status and error-marker sanity checks, and finite-value checks.
+An adapter is one module in this package with a subclass of :class:`Engine`, a templates folder
+(``templates/<name>/``) and its tests. Its steps:
+
+* ``plan(scenario) -> Plan`` — the translation: every number the engine will be given, in SI,
+  in a frozen :class:`Plan` (the adapter's subclass), with the native parameters it reports;
+  raises :class:`Unsupported` with the reason when the engine cannot run the scenario as
+  written. Pure: no process is started.
+* ``supports(scenario)`` tries ``plan`` (and the installed build's packages, probed once).
+* ``render(scenario)`` fills the templates from the plan alone (``render_plan``): pure, so the
+  rendered text is what the run key hashes.
+* ``run(bundle, workdir)`` — the only step that starts a process (:mod:`.process`), with the
+  engine's :class:`Launch` (executable, launcher, environment, threads).
+* ``read(workdir) -> Trajectory`` — the standard tables. The runner's *sanity* stage
+  (:func:`.sanity.check_trajectory`) follows, the same for every engine.
+
+What an adapter declares as data: ``style`` (its line in the report's plots), ``models``
+(where engines' models differ, e.g. how a bond fails: a case compares against theory only
+engines whose model the theory describes), ``speed`` (for timeout warnings), ``max_steps``, and
+``stepping_time(workdir)`` (what ``workbench bench`` reads back).
 """
 
 from __future__ import annotations
 
-import importlib.resources
 import json
 import os
 import re
 import shutil
-import signal
 import subprocess
-import sys
-import threading
-import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-
-import jinja2
-import numpy as np
-import pandas as pd
+from typing import Any
 
 from ..digest import files_identity
-from ..errors import (
-    EngineInterrupted,
-    EngineRunError,
-    EngineTimeout,
-    EngineUnavailable,
-    ParseError,
-    UnstableRun,
-)
+from ..errors import EngineRunError, EngineUnavailable, ParseError
 from ..profile import Profile
 from ..scenario import Scenario
 from ..trajectory import Trajectory
+from .process import STDERR_FILE, STDOUT_FILE, RunRecord, run_command
 
 SCENARIO_FILE = "scenario.json"
-STDOUT_FILE = "stdout.txt"
-STDERR_FILE = "stderr.txt"
 
 
 @dataclass(frozen=True)
@@ -64,6 +63,43 @@ class Support:
 SUPPORTED = Support(True)
 
 
+class Unsupported(Exception):
+    """The engine cannot run the scenario as written; the message says why."""
+
+    @property
+    def reason(self) -> str:
+        return str(self)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What an adapter will give its engine. Adapters subclass it with their fields (SI
+    numbers, never formatted text); ``native`` is what ``native_parameters`` reports, so what
+    is reported is what is rendered."""
+
+    scenario: Scenario
+    native: Mapping[str, float | str]
+
+
+@dataclass(frozen=True)
+class ModelChoice:
+    """One of an engine's model choices where engines differ (``Engine.models``): a name a case
+    can test (e.g. ``bond_failure`` = ``potyondy_cundall``) and what it means for that engine."""
+
+    name: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Launch:
+    """How the engine process starts: launcher words before the command (an MPI launcher, a
+    user's wrapper), the environment (library paths, thread pinning), the threads it may use."""
+
+    launcher: tuple[str, ...]
+    env: Mapping[str, str]
+    threads: int
+
+
 @dataclass(frozen=True)
 class InputBundle:
     """The rendered input: file name -> text, and which file the engine is started on."""
@@ -78,184 +114,10 @@ class InputBundle:
             (workdir / name).write_text(text)
 
 
-@dataclass
-class RunRecord:
-    engine: str
-    argv: list[str]
-    returncode: int | None
-    started: float
-    ended: float
-    workdir: Path
-    status: str = "ok"
-    reason: str = ""
-    extra: dict = field(default_factory=dict)
-
-    @property
-    def wall_s(self) -> float:
-        return self.ended - self.started
-
-    def tail(self, n_lines: int = 25) -> str:
-        return output_tail(self.workdir, n_lines)
-
-
-def output_tail(workdir: Path, n_lines: int = 25) -> str:
-    lines: list[str] = []
-    for name in (STDOUT_FILE, STDERR_FILE):
-        path = workdir / name
-        if path.exists():
-            text = path.read_text(errors="replace").splitlines()
-            if text:
-                lines.append(f"[{name}]")
-                lines.extend(text[-n_lines:])
-    return "\n".join(lines)
-
-
-# --- live engine processes ---------------------------------------------------------------
-# Every engine runs in its own process group (session), so neither a terminal's Ctrl-C nor a
-# timeout reaches only part of it. The runner threads wait on these groups; on Ctrl-C the main
-# thread calls ``interrupt_all()``, which marks the interruption and kills every live group, so
-# each waiting thread returns at once and records its run as interrupted.
-_LIVE: dict[int, subprocess.Popen] = {}
-_LIVE_LOCK = threading.Lock()
-_INTERRUPTED = threading.Event()
-
-
-def interrupt_all() -> int:
-    """Kill the process group of every engine still running; returns how many were killed.
-    Runs started after this call are refused (``EngineInterrupted``) until ``reset_interrupt``."""
-    _INTERRUPTED.set()
-    with _LIVE_LOCK:
-        procs = list(_LIVE.values())
-    for proc in procs:
-        _signal_group(proc.pid, signal.SIGKILL)
-    return len(procs)
-
-
-def reset_interrupt() -> None:
-    _INTERRUPTED.clear()
-
-
-def live_process_groups() -> list[int]:
-    with _LIVE_LOCK:
-        return sorted(_LIVE)
-
-
-def _signal_group(pgid: int, sig: int) -> None:
-    try:
-        os.killpg(pgid, sig)
-    except (ProcessLookupError, PermissionError):
-        pass
-
-
-def _die_with_parent() -> None:  # pragma: no cover - runs in the forked child
-    """Linux: the engine gets SIGKILL when the thread that started it dies (the runner killed
-    with kill -9), instead of running on as an orphan and writing into a set-aside directory."""
-    if _PRCTL is not None:
-        _PRCTL(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-
-
-def _load_prctl():
-    if not sys.platform.startswith("linux"):
-        return None
-    try:
-        import ctypes
-
-        return ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return None
-
-
-_PRCTL = _load_prctl()
-
-
-def run_command(argv: Sequence[str], workdir: Path, *, env: dict[str, str], timeout_s: float,
-                engine: str) -> RunRecord:
-    """Run ``argv`` in ``workdir`` in its own process group; stdin is /dev/null.
-
-    On timeout or Ctrl-C the whole process group is killed (an MPI launcher's children too);
-    if the runner itself is killed, the engine is killed with it. Never uses a shell.
-    Raises ``EngineTimeout`` after ``timeout_s`` and ``EngineInterrupted`` when the runner was
-    interrupted (``interrupt_all``) before or while the engine ran.
-    """
-    argv = [str(a) for a in argv]
-    workdir = Path(workdir)
-    evidence = dict(engine=engine, run_dir=workdir, argv=argv)
-    if _INTERRUPTED.is_set():
-        raise EngineInterrupted("not started: the runner was interrupted", **evidence)
-    started = time.time()
-    with open(workdir / STDOUT_FILE, "wb") as out, open(workdir / STDERR_FILE, "wb") as err:
-        try:
-            proc = subprocess.Popen(argv, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
-                                    stdout=out, stderr=err, start_new_session=True,
-                                    preexec_fn=_die_with_parent if _PRCTL else None)
-        except OSError as exc:
-            raise EngineRunError(f"could not start the engine: {exc}", **evidence) from exc
-        with _LIVE_LOCK:
-            _LIVE[proc.pid] = proc
-        try:
-            if _INTERRUPTED.is_set():  # interrupted between the check above and the start
-                _signal_group(proc.pid, signal.SIGKILL)
-            returncode = proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired as exc:
-            _kill_group(proc)
-            raise EngineTimeout(f"no result after {timeout_s:g} s; process group killed",
-                                stderr_tail=output_tail(workdir), **evidence) from exc
-        except BaseException:
-            _kill_group(proc)
-            raise
-        finally:
-            # the group may hold children that outlived the leader (a daemonised helper)
-            _signal_group(proc.pid, signal.SIGKILL)
-            with _LIVE_LOCK:
-                _LIVE.pop(proc.pid, None)
-    ended = time.time()
-    if _INTERRUPTED.is_set():
-        raise EngineInterrupted(f"killed by the runner's interruption after "
-                                f"{ended - started:.3g} s",
-                                returncode=returncode, stderr_tail=output_tail(workdir),
-                                **evidence)
-    return RunRecord(engine=engine, argv=argv, returncode=returncode, started=started,
-                     ended=ended, workdir=workdir)
-
-
-def _kill_group(proc: subprocess.Popen) -> None:
-    _signal_group(proc.pid, signal.SIGKILL)
-    proc.wait()
-
-
-@dataclass(frozen=True)
-class ProbeResult:
-    returncode: int
-    stdout: str
-    stderr: str
-
-
-def probe(argv: Sequence[str], *, timeout_s: float = 60.0, env: dict[str, str] | None = None,
-          cwd: str | os.PathLike | None = None) -> ProbeResult:
-    """Run a short helper command (a version probe, ``ldd``) and return its output. Like an
-    engine run it gets its own process group, stdin /dev/null and no shell; on timeout the
-    whole group is killed (a probe that hangs leaves nothing behind) and
-    ``subprocess.TimeoutExpired`` is raised."""
-    with subprocess.Popen([str(a) for a in argv], cwd=cwd, env=env, stdin=subprocess.DEVNULL,
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                          start_new_session=True) as proc:
-        try:
-            out, err = proc.communicate(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            _signal_group(proc.pid, signal.SIGKILL)
-            proc.communicate()
-            raise
-        finally:
-            _signal_group(proc.pid, signal.SIGKILL)  # helpers the probe left running
-    return ProbeResult(proc.returncode, out.decode(errors="replace"),
-                       err.decode(errors="replace"))
-
-
 class Engine:
-    """Base of the four adapters. Subclasses set ``name``, ``executable_names`` and implement
-    ``_detect_version``, ``capabilities``, ``supports``, ``render``, ``command``, ``read``,
-    ``native_parameters``; they may extend ``check_output``.
-    """
+    """Base of the adapters. Subclasses set ``name``, ``executable_names`` and implement
+    ``_detect_version``, ``plan``, ``render_plan``, ``command`` and ``read``; they may extend
+    ``check_output``, ``capabilities``, ``launch`` and ``stepping_time``."""
 
     name: str = ""
     executable_names: tuple[str, ...] = ()
@@ -271,6 +133,12 @@ class Engine:
     #: Measured speed of this machine's engine (see ``estimated_run_s``): start-up seconds,
     #: seconds per step for a handful of spheres, and particle-steps per second in a bed.
     speed: tuple[float, float, float] = (1.0, 1e-5, 1e6)
+    #: (colour, line style) of this engine's curves in the report
+    style: tuple[str, str] = ("tab:gray", "-")
+    #: The engine's model where engines differ (key -> choice), see :class:`ModelChoice`.
+    models: Mapping[str, ModelChoice] = {}
+    #: The engine can run one scenario on several MPI ranks (``mpi_launcher``).
+    mpi: bool = False
 
     def __init__(self, profile: Profile | None = None) -> None:
         self.profile = profile or Profile(self.name)
@@ -323,7 +191,8 @@ class Engine:
         raise NotImplementedError
 
     def capabilities(self) -> list[str]:
-        return []
+        """What ``workbench doctor`` lists: features, and each declared model as key:name."""
+        return [f"{key}:{choice.name}" for key, choice in self.models.items()]
 
     def step_limit(self, scenario: Scenario) -> str:
         """Why the engine cannot run this many steps, or '' when it can."""
@@ -351,27 +220,53 @@ class Engine:
         patched library) gives another run key even with the same version string."""
         return files_identity(self.identity_files())
 
-    # --- the three steps -----------------------------------------------------------------
+    # --- plan and render (pure) --------------------------------------------------------------
+    def plan(self, scenario: Scenario) -> Plan:
+        """The translation of ``scenario`` for this engine; raises :class:`Unsupported`."""
+        raise NotImplementedError
+
     def supports(self, scenario: Scenario) -> Support:
-        return SUPPORTED
+        """Yes, or the reason why not: the plan's (or the step limit's)."""
+        try:
+            self.plan(scenario)
+        except Unsupported as exc:
+            return Support(False, exc.reason)
+        limit = self.step_limit(scenario)
+        return Support(False, limit) if limit else SUPPORTED
 
     def render(self, scenario: Scenario) -> InputBundle:
+        return self.render_plan(self.plan(scenario))
+
+    def render_plan(self, plan: Plan) -> InputBundle:
+        """The input files from the plan alone (pure)."""
         raise NotImplementedError
+
+    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
+        """What the engine is given or computes, in its own terms (SI): the plan's."""
+        return dict(self.plan(scenario).native)
+
+    # --- run ---------------------------------------------------------------------------------
+    def launch(self) -> Launch:
+        """The profile's launcher, environment and threads (adapters add library paths)."""
+        return Launch(tuple(self.profile.launcher), self.profile.environment(),
+                      self.profile.threads)
+
+    def mpi_launcher(self, n_ranks: int) -> list[str]:
+        raise NotImplementedError(f"{self.name} does not run under MPI")
 
     def command(self, bundle: InputBundle, workdir: Path) -> list[str]:
         raise NotImplementedError
 
-    def environment(self) -> dict[str, str]:
-        return self.profile.environment()
-
     def run(self, bundle: InputBundle, workdir: Path, timeout_s: float | None = None
             ) -> RunRecord:
-        """Write the bundle, run the engine, apply the sanity checks that need no parsing."""
+        """Write the bundle, run the engine, apply the checks of its output that need no
+        parsing (exit status, error markers)."""
         workdir = Path(workdir)
         bundle.write(workdir)
         timeout = timeout_s or self.profile.timeout_s or self.default_timeout_s
-        argv = list(self.profile.launcher) + self.command(bundle, workdir)
-        record = run_command(argv, workdir, env=self.environment(), timeout_s=timeout,
+        launch = self.launch()
+        argv = list(launch.launcher) + self.command(bundle, workdir)
+        record = run_command(argv, workdir, env=dict(launch.env), timeout_s=timeout,
                              engine=self.name)
         self.check_output(record)
         return record
@@ -404,13 +299,15 @@ class Engine:
                     return m.string[m.start(): line_end if line_end >= 0 else None].strip()
         return None
 
+    # --- read --------------------------------------------------------------------------------
     def read(self, workdir: Path) -> Trajectory:
         raise NotImplementedError
 
-    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
-        raise NotImplementedError
+    def stepping_time(self, workdir: Path) -> tuple[float | None, str]:
+        """(seconds spent stepping, how it was measured) of a finished run, for ``workbench
+        bench``; None when the engine's output does not say."""
+        return None, "not reported"
 
-    # --- shared helpers for read ---------------------------------------------------------
     @staticmethod
     def scenario_of(workdir: Path) -> Scenario:
         """The scenario a run was rendered from (every bundle carries ``scenario.json``)."""
@@ -419,114 +316,17 @@ class Engine:
             raise ParseError(f"{SCENARIO_FILE} missing from the run directory", run_dir=workdir)
         return Scenario.from_json(path.read_text())
 
-    def check_trajectory(self, traj: Trajectory, workdir: Path, scenario: Scenario) -> Trajectory:
-        """Sanity after parsing: output present, all spheres present, finite numbers."""
-        evidence = dict(engine=self.name, run_dir=workdir, stderr_tail=output_tail(workdir))
-        if traj.particles.empty:
-            raise ParseError("the engine wrote no particle output", **evidence)
-        ids = set(traj.particles["id"].unique())
-        expected = {s.id for s in scenario.spheres}
-        if ids != expected:
-            raise UnstableRun(f"spheres lost or unknown in the output: expected ids "
-                              f"{sorted(expected)[:10]}, got {sorted(ids)[:10]}", **evidence)
-        bad = traj.non_finite_columns()
-        if bad:
-            raise UnstableRun(f"non-finite values in {', '.join(bad)}", **evidence)
-        n_out = traj.particles.groupby("id").size()
-        if n_out.nunique() != 1:
-            raise UnstableRun("spheres have different numbers of output rows "
-                              "(atoms lost mid-run)", **evidence)
-        # A sphere whose rows stop before the end was lost mid-run (also when it is the only
-        # one): every engine writes a row at least every output_every steps up to the end.
-        last = traj.particles.groupby("id")["t_s"].max()
-        t_end = (scenario.n_steps - scenario.output_every) * scenario.dt_s
-        short = last[last < t_end * (1.0 - 1e-9) - 1e-300]
-        if len(short):
-            raise UnstableRun(f"output of sphere(s) {list(short.index[:10])} stops at "
-                              f"t = {short.min():.6g} s, before the end of the run "
-                              f"({scenario.n_steps * scenario.dt_s:.6g} s): atoms lost",
-                              **evidence)
-        growth = energy_growth(traj, scenario)
-        if growth:
-            raise UnstableRun(growth, **evidence)
-        return traj
-
-
-def energy_growth(traj: Trajectory, scenario: Scenario, factor: float = 10.0) -> str:
-    """Detect a numerical blow-up from the particle table alone (the same test for every engine).
-
-    Passive contacts and bonds cannot create energy, so at every output time
-    KE(t) <= KE(0) + PE(0) - PE(t) + W_loads(t) + E_elastic(0). The elastic energy at the start
-    and the load work are not in the tables, so the budget adds a generous scale — each sphere
-    lifted by its radius, each load's largest force over its sphere's displacement plus a
-    radius — and a blow-up must exceed ``factor`` times that. An exploding explicit integrator
-    exceeds it by orders of magnitude within a few steps; a correct run never comes near.
-    Returns a description of the growth, or "" when there is none.
-    """
-    p = traj.particles.sort_values(["id", "t_s"])
-    spheres = {s.id: s for s in scenario.spheres}
-    ids = p["id"].to_numpy()
-    mass = np.array([spheres[i].mass_kg for i in ids])
-    inertia = np.array([spheres[i].inertia_kg_m2 for i in ids])
-    radius = np.array([spheres[i].radius_m for i in ids])
-    v2 = (p[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy() ** 2).sum(axis=1)
-    w2 = (p[["wx_rad_s", "wy_rad_s", "wz_rad_s"]].to_numpy() ** 2).sum(axis=1)
-    x = p[["x_m", "y_m", "z_m"]].to_numpy()
-    g = np.asarray(scenario.gravity_m_s2)
-    frame = pd.DataFrame({
-        "t_s": p["t_s"].to_numpy(),
-        "ke": 0.5 * mass * v2 + 0.5 * inertia * w2,
-        "pe": -mass * (x @ g),
-        "scale": mass * np.linalg.norm(g) * radius,
-    })
-    for load in scenario.loads:
-        sel = ids == load.sphere_id
-        disp = np.linalg.norm(x[sel] - x[sel][0], axis=1) + radius[sel]
-        f_max = np.maximum.accumulate(np.abs([load.magnitude_N(t) for t in frame["t_s"][sel]]))
-        frame.loc[sel, "scale"] += f_max * disp
-    per_t = frame.groupby("t_s").sum().sort_index()
-    if per_t.empty:
-        return ""
-    ke, pe = per_t["ke"].to_numpy(), per_t["pe"].to_numpy()
-    budget = ke[0] + np.maximum(pe[0] - pe, 0.0) + per_t["scale"].to_numpy()
-    budget = np.maximum(budget, 1e-300)
-    ratio = ke / budget
-    k = int(np.argmax(ratio))
-    if ratio[k] > factor:
-        return (f"energy growth: kinetic energy {ke[k]:.6g} J at t = {per_t.index[k]:.6g} s "
-                f"exceeds {factor:g} x the energy available ({budget[k]:.6g} J)")
-    return ""
-
 
 def scenario_file(scenario: Scenario) -> dict[str, str]:
     """Every bundle carries its scenario, so ``read(workdir)`` needs nothing else."""
     return {SCENARIO_FILE: json.dumps(scenario.to_dict(), sort_keys=True, indent=1)}
 
 
-def template_folder(engine: str):
-    """The engine's template folder: the package data ``workbench.templates/<engine>`` of an
-    installed workbench, else the repository's ``templates/<engine>`` (a source checkout used
-    with PYTHONPATH, where ``workbench.templates`` is not importable)."""
-    try:
-        folder = importlib.resources.files("workbench.templates") / engine
-        if folder.is_dir():
-            return folder
-    except ModuleNotFoundError:
-        pass
-    return Path(__file__).resolve().parents[2] / "templates" / engine
-
-
-def template_environment(engine: str, *, trim_blocks: bool = True) -> jinja2.Environment:
-    """A strict jinja2 environment over the engine's templates: an undefined name is an error."""
-    folder = template_folder(engine)
-
-    def load(name: str):
-        path = folder / name
-        if not path.is_file():
-            return None
-        return path.read_text(encoding="utf-8"), str(path), lambda: True
-
-    return jinja2.Environment(loader=jinja2.FunctionLoader(load),
-                              undefined=jinja2.StrictUndefined, autoescape=False,
-                              trim_blocks=trim_blocks, lstrip_blocks=trim_blocks,
-                              keep_trailing_newline=True)
+def describe(engine: Engine) -> dict[str, Any]:
+    """What the results carry about an engine (summary.json ``engines``): its version, report
+    style and declared models."""
+    av = engine.availability()
+    return {"name": engine.name, "version": av.version if av.available else None,
+            "style": {"color": engine.style[0], "linestyle": engine.style[1]},
+            "models": {key: {"name": c.name, "description": c.description}
+                       for key, c in engine.models.items()}}

@@ -1,7 +1,7 @@
 """LAMMPS adapter: the PyPI wheel ``lammps`` (GRANULAR + BPM packages) run as ``lmp``.
 
-How the Scenario maps onto LAMMPS (units si; the numbers it was given are in
-:meth:`LammpsEngine.native_parameters`):
+How the Scenario maps onto LAMMPS (units si; every number LAMMPS is given is in the
+:class:`LammpsPlan`, and its ``native`` is what ``native_parameters`` reports):
 
 * Spheres: ``atom_style sphere`` (``bpm/sphere`` when there are bonds), read from a data file with
   one atom type per sphere material; fixed spheres are left out of the integrator group (no
@@ -10,79 +10,76 @@ How the Scenario maps onto LAMMPS (units si; the numbers it was given are in
   ``damping coeff_restitution`` (the default ``viscoelastic`` does not read e). LAMMPS derives the
   dashpot from e by the standard ln-e law, so it is given ``e_engine =
   engine_restitution(damping_ratio(e, law))``: the same damping ratio zeta as every other engine
-  (gamma_n = 2 sqrt(5/6) zeta sqrt(S_n m*) for Hertz, 2 zeta sqrt(k_n m*) for Hooke).
-  ``tension_at_separation=false`` -> ``limit_damping``.
-* Moduli: LAMMPS computes a contact's E* = E/(2(1-nu^2)) and G* = E/(4(2-nu)(1+nu)) from ONE
-  (E, nu) pair, as if both bodies were that material (pair_coeff I J and every wall fix alike).
-  For a contact of materials 1, 2 the adapter gives the "same-material partner" (E_x, nu_x) that
-  reproduces both the true E* and the true G* exactly: with r = G*/E*,
-  nu_x = (1 - 4r)/(1 - 2r) and E_x = 2(1 - nu_x^2) E*. For a rigid wall this is E_x = 2E,
-  nu_x = nu; for identical materials E_x = E, nu_x = nu. (r lies between the two materials'
-  (1 - nu)/(2(2 - nu)), so nu_x lies between their Poisson ratios: always a valid material.)
-* Tangential: Hertz -> ``mindlin NULL`` (k_t = 8 G* a); Hooke -> ``linear_history k_n`` (k_t = k_n).
-  LAMMPS's tangential damping is x_gamma_t times the normal damping coefficient; the workbench
-  means the same zeta with k_t, i.e. eta_t = 2 sqrt(5/6) zeta sqrt(k_t m*), so
-  x_gamma_t = sqrt(k_t/S_n) = 2 sqrt(G*/E*) for Hertz (constant for given materials) and 1 for
-  Hooke; 0 when ``tangential_damping`` is false.
-* Rolling resistance: ``rolling sds k_roll 0 mu_r`` (torque = R* x spring force, capped at
-  mu_r R* F_n). k_roll is constant in LAMMPS; it is set to the EPSD2 value k_t (k_roll R*^2 =
-  k_t R*^2) at the overlap the case expects (``max_overlap_m``, else 1 % of the radius).
+  (docs/engines.md#lammps-granular-model-and-damping). ``tension_at_separation=false`` ->
+  ``limit_damping``.
+* Moduli: LAMMPS computes a contact's E* and G* from ONE (E, nu) pair, as if both bodies were
+  that material (pair_coeff I J and every wall fix alike). For a contact of materials 1, 2 the
+  adapter gives the "same-material partner" (E_x, nu_x) that reproduces both the true E* and the
+  true G* exactly (:func:`partner_material`, docs/engines.md#lammps-wall-materials).
+* Tangential: Hertz -> ``mindlin NULL``; Hooke -> ``linear_history k_n`` (k_t = k_n). LAMMPS's
+  tangential damping is x_gamma_t times the normal damping coefficient; the workbench means the
+  same zeta with k_t, so x_gamma_t = sqrt(k_t/S_n) = 2 sqrt(G*/E*) for Hertz and 1 for Hooke; 0
+  when ``tangential_damping`` is false (docs/engines.md#lammps-tangential-and-rolling-models).
+* Rolling resistance: ``rolling sds k_roll 0 mu_r``; k_roll is constant in LAMMPS, set to the
+  Mindlin k_t at the overlap the case expects (``max_overlap_m``, else 1 % of the radius).
 * Walls: axis-aligned planes -> ``fix wall/gran granular ... xplane|yplane|zplane``, any other
   plane -> ``fix wall/gran/region granular ... region`` with a ``region plane`` (side in = the
   side the normal points to). One fix per (wall, sphere material), each with its partner E_x, nu_x.
 * Bonds: ``bond_style bpm/rotational smooth no`` from the data file, ``special_bonds lj 0 1 1
   coul 1 1 1`` (intact bonds exclude the pair contact; a broken bond's pair is left to pair
-  granular), coefficient order k_r k_s k_t k_b f_rc f_sc tau_tc tau_bc (read in the installed
-  version's source ``coeff()``; its doc page lists tau_bc before tau_tc) with the parallel-bond
-  beam mapping k_r = E A/L, k_s = G A/L, k_t = G J/L, k_b = E I/L, f_rc = sigma_c A,
-  f_sc = tau_c A, tau_tc = tau_c J/R, tau_bc = sigma_c I/R, R = radius_ratio min(R_i, R_j).
-  LAMMPS breaks a bond when f_r/f_rc + |f_s|/f_sc + |tau_b|/tau_bc + |tau_t|/tau_tc >= 1 (additive),
-  so only single-mode loading (pure tension) is comparable with Potyondy-Cundall.
-* Loads: ``fix addforce`` with an equal-style variable of ``time`` (piecewise linear as a sum of
-  ramps ``(time - t_k)*(time > t_k)``); gravity: ``fix gravity``; Cundall local damping:
-  ``fix damping/cundall alpha alpha`` (f_k *= 1 - alpha sign(f_k v_k), forces and torques).
+  granular), coefficient order k_r k_s k_t k_b f_rc f_sc tau_tc tau_bc with the parallel-bond
+  beam mapping (docs/engines.md#lammps-bonds). LAMMPS breaks a bond when f_r/f_rc + |f_s|/f_sc +
+  |tau_b|/tau_bc + |tau_t|/tau_tc >= 1 (additive, ``models["bond_failure"]``), so only
+  single-mode loading (pure tension) is comparable with Potyondy-Cundall.
+* Loads: ``fix addforce`` with an equal-style variable of ``time`` (the hinge sum of
+  :func:`own_solver.loads.hinge_terms`); gravity: ``fix gravity``; Cundall local damping:
+  ``fix damping/cundall alpha alpha``
+  (docs/engines.md#lammps-fixed-spheres-gravity-loads-and-local-damping).
 * Output: ``fix store/force`` is defined after the walls and before gravity, loads and damping,
   so it holds exactly the contact + bond force at the step's positions; dumped with
   ``%.17g`` every ``output_every`` steps from step 0, with velocities at the same step (velocity
   Verlet: no realignment needed). Wall contacts from the wall fixes' ``contacts`` arrays, sphere
   contacts from ``compute pair/local`` + ``property/local``, broken bonds from the BPM
-  ``store/local`` fix.
+  ``store/local`` fix (docs/engines.md#lammps-output-and-realignment).
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-import importlib.resources
 import importlib.util
 import math
 import os
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
-import jinja2
 import numpy as np
 import pandas as pd
 
+from own_solver.bonds import bond_stiffnesses, section_properties
+from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
+from own_solver.tangential import mindlin_stiffness
 
 from .. import damping
 from ..errors import InputError, ParseError, UnstableRun
-from ..scenario import Material, Scenario, Wall
+from ..scenario import Material, Scenario
 from ..trajectory import Trajectory, mechanical_energy
 from .base import (
-    STDERR_FILE,
-    STDOUT_FILE,
-    SUPPORTED,
     Engine,
     InputBundle,
-    RunRecord,
+    Launch,
+    ModelChoice,
+    Plan,
     Support,
-    output_tail,
-    probe,
+    Unsupported,
     scenario_file,
-    template_environment,
 )
+from .logs import stepping_time_from_log
+from .process import STDERR_FILE, STDOUT_FILE, RunRecord, output_tail, probe
+from .templates import template_environment
 
 INPUT_FILE = "in.lammps"
 DATA_FILE = "spheres.data"
@@ -106,6 +103,11 @@ FEATURES = ("hertz", "hooke", "restitution", "tension_at_separation", "friction"
             "rolling_friction", "walls", "tilted_walls", "wall_materials", "gravity", "loads",
             "fixed_spheres", "local_damping", "bonds", "contacts_table", "bonds_table", "mpi")
 
+#: The bond coefficients in ``bond_coeff`` order (the installed version's source ``coeff()``;
+#: its doc page lists tau_bc before tau_tc).
+BOND_COEFFICIENTS = ("k_r", "k_s", "k_t", "k_b", "f_rc", "f_sc", "tau_tc", "tau_bc")
+BOND_CRITERION = "f_r/f_rc + |f_s|/f_sc + |tau_b|/tau_bc + |tau_t|/tau_tc >= 1"
+
 
 def num(value: float) -> str:
     """A float exactly, in Python's shortest round-trip form (LAMMPS reads it as a double)."""
@@ -115,14 +117,15 @@ def num(value: float) -> str:
     return repr(value)
 
 
-# --- contact mechanics shared by render and native_parameters ---------------------------------
+# --- contact mechanics ------------------------------------------------------------------------
 
 def partner_material(e1: float, nu1: float, e2: float, nu2: float) -> tuple[float, float]:
     """The (E_x, nu_x) of the 'same-material' contact LAMMPS computes that has the true E* and G*.
 
-    LAMMPS uses E* = E_x / (2(1 - nu_x^2)), G* = E_x / (4 (2 - nu_x)(1 + nu_x)). With r = G*/E*,
-    nu_x = (1 - 4r)/(1 - 2r) and E_x = 2 (1 - nu_x^2) E*. Exact special cases: identical
-    materials give (E1, nu1); a rigid partner (e2 = inf) with any nu gives (2 E1, nu1).
+    LAMMPS takes E* and G* of one (E_x, nu_x) as if both bodies were that material
+    (:func:`lammps_moduli`). With r = G*/E*, nu_x = (1 - 4r)/(1 - 2r) and E_x = 2 (1 - nu_x^2) E*
+    (docs/engines.md#lammps-wall-materials). Exact special cases: identical materials give
+    (E1, nu1); a rigid partner (e2 = inf) with any nu gives (2 E1, nu1).
     """
     if math.isinf(e2):
         return 2.0 * e1, nu1
@@ -136,17 +139,13 @@ def partner_material(e1: float, nu1: float, e2: float, nu2: float) -> tuple[floa
 
 def lammps_moduli(e_x: float, nu_x: float) -> tuple[float, float]:
     """E* and G* as LAMMPS computes them from the one (E, nu) of a contact."""
-    return e_x / (2.0 * (1.0 - nu_x**2)), e_x / (4.0 * (2.0 - nu_x) * (1.0 + nu_x))
+    return contact_moduli(e_x, nu_x, e_x, nu_x)
 
 
 def _expected_overlap(scenario: Scenario) -> float:
     if scenario.max_overlap_m:
         return float(scenario.max_overlap_m)
     return 0.01 * min(s.radius_m for s in scenario.spheres)
-
-
-def _environment_template() -> jinja2.Environment:
-    return template_environment("lammps", trim_blocks=False)
 
 
 def _axis_of(normal) -> tuple[str, float] | None:
@@ -158,24 +157,403 @@ def _axis_of(normal) -> tuple[str, float] | None:
     return None
 
 
-def load_expression(times: tuple[float, ...], forces: tuple[float, ...]) -> str:
-    """``Load.magnitude_N`` as a LAMMPS equal-style formula of ``time``: a sum of ramps.
+def load_expression(first: float, hinges: tuple[tuple[float, float], ...]) -> str:
+    """A load's hinge terms (:func:`own_solver.loads.hinge_terms`: F_0 + Σ Δs_k (t − t_k)[t > t_k])
+    as a LAMMPS equal-style formula of ``time``: a sum of ramps."""
+    ramps = [f"({num(change)})*(time-({num(t_k)}))*(time>({num(t_k)}))"
+             for change, t_k in hinges]
+    return "+".join([f"({num(first)})", *ramps])
 
-    F(t) = F_0 + s_1 (t - t_0)[t > t_0] + sum_{k=1}^{K-2} (s_{k+1} - s_k)(t - t_k)[t > t_k]:
-    the first value before t_0, linear between the points, the last segment extended after the
-    last one.
-    """
-    terms = [f"({num(forces[0])})"]
-    slopes = [(forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
-              for k in range(1, len(times))]
-    previous = 0.0
-    for k, slope in enumerate(slopes):
-        change = slope - previous
-        previous = slope
-        if change != 0.0:
-            t_k = num(times[k])
-            terms.append(f"({num(change)})*(time-({t_k}))*(time>({t_k}))")
-    return "+".join(terms)
+
+# --- the plan: every number LAMMPS is given, in SI -------------------------------------------
+
+Vector = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """The granular model of one contact class (pair_coeff I J or one wall fix)."""
+
+    normal: str  # "hertz" (hertz/material E e nu) or "hooke" (hooke k_n e)
+    restitution: float  # the e LAMMPS is given (damping coeff_restitution)
+    limit_damping: bool
+    friction: float
+    youngs_modulus: float  # the same-material partner E_x, nu_x
+    poisson_ratio: float
+    e_eff: float  # E* and G* LAMMPS computes from them
+    g_eff: float
+    normal_stiffness: float | None  # Hooke k_n, k_t
+    tangential_stiffness: float | None
+    x_gamma_t: float
+    rolling: tuple[float, float, float] | None  # rolling sds k_roll gamma_roll mu_roll
+
+
+@dataclass(frozen=True)
+class PairModel:
+    i: int
+    j: int
+    model: ContactModel
+
+
+@dataclass(frozen=True)
+class WallModel:
+    """One ``fix wall/gran`` (axis-aligned plane) or ``fix wall/gran/region`` of a wall and the
+    atom type of one sphere material."""
+
+    wall_id: int
+    index: int  # 1-based, in the scenario's order
+    type: int
+    model: ContactModel
+    point_m: Vector
+    normal: Vector
+    axis: str | None  # "x" | "y" | "z" when the normal is a coordinate axis, else None
+    sign: float  # that axis' direction of the normal (+-1)
+
+    @property
+    def fix_id(self) -> str:
+        return f"wall{self.index}_type{self.type}"
+
+    @property
+    def group(self) -> str:
+        return f"type{self.type}"
+
+
+@dataclass(frozen=True)
+class SpherePlan:
+    id: int
+    type: int
+    fixed: bool
+    diameter_m: float
+    density_kg_m3: float
+    position_m: Vector
+    velocity_m_s: Vector  # zero for a fixed sphere
+    angular_velocity_rad_s: Vector
+
+
+@dataclass(frozen=True)
+class BondPlan:
+    i: int
+    j: int
+    type: int  # one bond type per distinct set of coefficients
+    length_m: float  # r0: the initial centre distance
+    coefficients: tuple[float, ...]  # in BOND_COEFFICIENTS order
+
+
+@dataclass(frozen=True)
+class LoadPlan:
+    """``fix addforce`` of F(t) along ``direction``: F(t) = first + Σ change (t − t_k)[t > t_k]."""
+
+    sphere_id: int
+    direction: Vector
+    first: float
+    hinges: tuple[tuple[float, float], ...]  # (change of slope, t_k)
+
+
+@dataclass(frozen=True)
+class LammpsPlan(Plan):
+    type_materials: tuple[str, ...]  # atom type k + 1 is the k-th sphere material
+    spheres: tuple[SpherePlan, ...]  # by id
+    pairs: tuple[PairModel, ...]
+    walls: tuple[WallModel, ...]
+    bonds: tuple[BondPlan, ...]
+    bond_break: bool
+    box: tuple[float, float, float, float, float, float]  # xlo xhi ylo yhi zlo zhi
+    skin_m: float
+    neighbor_style: str  # "nsq" | "bin"
+    comm_cutoff_m: float | None  # with bonds: ghosts reach across the longest bond, stretched
+    gravity: tuple[float, Vector] | None  # (|g|, unit direction)
+    loads: tuple[LoadPlan, ...]
+    local_damping: float  # Cundall alpha, 0 = none
+    dt_s: float
+    n_steps: int
+    output_every: int
+    thermo_every: int
+
+    @property
+    def bonded(self) -> bool:
+        return bool(self.bonds)
+
+    @property
+    def bond_types(self) -> dict[int, tuple[float, ...]]:
+        """Bond type -> its ``bond_coeff`` coefficients."""
+        return {b.type: b.coefficients for b in self.bonds}
+
+
+def _types(scenario: Scenario) -> dict[str, int]:
+    used = {s.material for s in scenario.spheres}
+    names = [m.name for m in scenario.materials if m.name in used]
+    return {name: k + 1 for k, name in enumerate(names)}
+
+
+def _contact_model(scenario: Scenario, e_engine: float, sphere_mat: Material, other: Material,
+                   r_star: float) -> ContactModel:
+    law = scenario.contact
+    e_x, nu_x = partner_material(sphere_mat.youngs_modulus_Pa, sphere_mat.poisson_ratio,
+                                 other.youngs_modulus_Pa, other.poisson_ratio)
+    e_star, g_star = lammps_moduli(e_x, nu_x)
+    if law.normal_model == "hertz":
+        # x_gamma_t = sqrt(k_t/S_n) (docs/engines.md#lammps-tangential-and-rolling-models)
+        x_gamma_t = 2.0 * math.sqrt(g_star / e_star)
+        k_t_expected = mindlin_stiffness(g_star, r_star, _expected_overlap(scenario))
+        k_n = k_t = None
+    else:
+        x_gamma_t = 1.0
+        k_n = k_t = k_t_expected = float(law.normal_stiffness_N_m)
+    rolling = ((float(k_t_expected), 0.0, law.rolling_friction)
+               if law.rolling_friction > 0.0 else None)
+    return ContactModel(
+        normal=law.normal_model, restitution=e_engine,
+        limit_damping=not law.tension_at_separation, friction=law.friction,
+        youngs_modulus=e_x, poisson_ratio=nu_x, e_eff=e_star, g_eff=g_star,
+        normal_stiffness=k_n, tangential_stiffness=k_t,
+        x_gamma_t=x_gamma_t if law.tangential_damping else 0.0, rolling=rolling)
+
+
+def _bond_coefficients(scenario: Scenario) -> list[tuple[float, tuple[float, ...]]]:
+    """Per bond: (L_b, the coefficients in :data:`BOND_COEFFICIENTS` order) of the parallel-bond
+    beam mapping (docs/engines.md#lammps-bonds)."""
+    bm = scenario.bond_material
+
+    def strength(x: float) -> float:
+        return UNBREAKABLE if math.isinf(x) else float(x)
+
+    out = []
+    for b in scenario.bonds:
+        si, sj = scenario.sphere(b.i), scenario.sphere(b.j)
+        length = math.dist(si.position_m, sj.position_m)
+        rb = bm.radius_ratio * min(si.radius_m, sj.radius_m)
+        area, inertia, polar = section_properties(rb)
+        stiffness = bond_stiffnesses(bm.youngs_modulus_Pa, bm.poisson_ratio, rb, length)
+        sig, tau = bm.tensile_strength_Pa, bm.shear_strength_Pa
+        strengths = (sig * area, tau * area, tau * polar / rb, sig * inertia / rb)
+        out.append((length, tuple(float(k) for k in stiffness)
+                    + tuple(strength(s) for s in strengths)))
+    return out
+
+
+def _box(scenario: Scenario) -> tuple[float, ...]:
+    """A fixed box around everything the run can reach (atoms leaving it are 'lost')."""
+    r_max = max(s.radius_m for s in scenario.spheres)
+    m_min = min(s.mass_kg for s in scenario.spheres)
+    t = scenario.n_steps * scenario.dt_s
+    v_max = max(math.hypot(*s.velocity_m_s) for s in scenario.spheres)
+    # |F| of a piecewise-linear load peaks at a breakpoint or at an end of [0, t]
+    f_max = sum(max(abs(ld.magnitude_N(x)) for x in (0.0, t, *ld.times_s) if x <= t)
+                for ld in scenario.loads)
+    a_max = math.hypot(*scenario.gravity_m_s2) + f_max / m_min
+    margin = max(10.0 * r_max, 2.0 * (v_max * t + 0.5 * a_max * t * t) + 4.0 * r_max)
+    box: list[float] = []
+    for k in range(3):
+        coords = [s.position_m[k] for s in scenario.spheres]
+        coords += [w.point_m[k] for w in scenario.walls]
+        box += [min(coords) - margin, max(coords) + margin]
+    return tuple(box)
+
+
+def _vector(v) -> Vector:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _plan(scenario: Scenario) -> LammpsPlan:
+    """Map the scenario onto LAMMPS numbers, or raise :class:`Unsupported`."""
+    law = scenario.contact
+    if scenario.capillary is not None:
+        raise Unsupported("LAMMPS pair granular has no liquid-bridge (capillary) model")
+    zeta = damping.damping_ratio(law.restitution, law.damping_law)
+    e_engine = damping.engine_restitution(zeta)
+    if e_engine is None:
+        raise Unsupported(f"restitution {law.restitution!r} with damping_law {law.damping_law} "
+                          f"needs damping ratio {zeta:.4g} >= 1 (overdamped); LAMMPS takes the "
+                          "damping only as a coefficient of restitution (damping "
+                          "coeff_restitution), which cannot express it. Use a larger "
+                          "restitution (a clamped contact cannot rebound below e^-2 = 0.135 "
+                          "unless overdamped)")
+    types = _types(scenario)
+    names = list(types)
+    r_min = {name: min(s.radius_m for s in scenario.spheres if s.material == name)
+             for name in names}
+
+    def model(sphere_mat: str, other: str, r_star: float) -> ContactModel:
+        return _contact_model(scenario, e_engine, scenario.material(sphere_mat),
+                              scenario.material(other), r_star)
+
+    pairs = tuple(PairModel(types[a], types[b], model(a, b, r_min[a] * r_min[b]
+                                                       / (r_min[a] + r_min[b])))
+                  for k, a in enumerate(names) for b in names[k:])
+    walls = []
+    for k, w in enumerate(scenario.walls):
+        axis = _axis_of(w.normal)
+        for name, t in types.items():
+            walls.append(WallModel(
+                wall_id=w.id, index=k + 1, type=t, model=model(name, w.material, r_min[name]),
+                point_m=_vector(w.point_m), normal=_vector(w.normal),
+                axis=axis[0] if axis else None, sign=axis[1] if axis else 0.0))
+
+    ordered = sorted(scenario.spheres, key=lambda s: s.id)
+    zero = (0.0, 0.0, 0.0)
+    spheres = tuple(SpherePlan(
+        id=s.id, type=types[s.material], fixed=s.fixed, diameter_m=2 * s.radius_m,
+        density_kg_m3=float(s.density_kg_m3), position_m=_vector(s.position_m),
+        velocity_m_s=zero if s.fixed else _vector(s.velocity_m_s),
+        angular_velocity_rad_s=zero if s.fixed else _vector(s.angular_velocity_rad_s))
+        for s in ordered)
+
+    bonds: list[BondPlan] = []
+    keys: dict[tuple[float, ...], int] = {}
+    for b, (length, coeff) in zip(scenario.bonds, _bond_coefficients(scenario), strict=True):
+        bonds.append(BondPlan(b.i, b.j, keys.setdefault(coeff, len(keys) + 1), length, coeff))
+    bm = scenario.bond_material
+    bond_break = bool(bonds) and not (math.isinf(bm.tensile_strength_Pa)
+                                      and math.isinf(bm.shear_strength_Pa))
+
+    r_max = max(s.radius_m for s in scenario.spheres)
+    g = scenario.gravity_m_s2
+    g_mag = math.sqrt(sum(c * c for c in g))
+    gravity = (g_mag, tuple(c / g_mag for c in g)) if g_mag > 0.0 else None
+    loads = tuple(LoadPlan(ld.sphere_id, _vector(ld.direction), *hinge_terms(ld.times_s,
+                                                                            ld.forces_N))
+                  for ld in scenario.loads)
+    n_steps, output_every = int(scenario.n_steps), int(scenario.output_every)
+    return LammpsPlan(
+        scenario=scenario, native=MappingProxyType(_native(scenario, zeta, e_engine, types,
+                                                           pairs, walls, bonds)),
+        type_materials=tuple(names), spheres=spheres, pairs=pairs, walls=tuple(walls),
+        bonds=tuple(bonds), bond_break=bond_break,
+        box=_box(scenario), skin_m=0.5 * r_max,
+        neighbor_style="nsq" if len(ordered) <= NSQ_MAX_SPHERES else "bin",
+        comm_cutoff_m=(2.0 * max(b.length_m for b in bonds) + 0.5 * r_max) if bonds else None,
+        gravity=gravity, loads=loads, local_damping=float(scenario.local_damping),
+        dt_s=float(scenario.dt_s), n_steps=n_steps, output_every=output_every,
+        thermo_every=max(output_every, n_steps // 100, 1))
+
+
+def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, int],
+            pairs, walls, bonds) -> dict[str, float | str]:
+    """The parameters LAMMPS is given, in its own terms (SI): what the plan renders."""
+    law = scenario.contact
+    out: dict[str, float | str] = {
+        "dt": scenario.dt_s, "run_steps": float(scenario.n_steps),
+        "damping": "coeff_restitution", "damping_ratio": zeta, "coeff_restitution": e_engine,
+        "limit_damping": "no" if law.tension_at_separation else "yes",
+    }
+
+    def put(prefix: str, m: ContactModel) -> None:
+        if m.normal == "hertz":
+            out[f"{prefix}_E"] = m.youngs_modulus
+            out[f"{prefix}_nu"] = m.poisson_ratio
+            out[f"{prefix}_E_eff"] = m.e_eff
+            out[f"{prefix}_G_eff"] = m.g_eff
+        else:
+            out[f"{prefix}_k_n"] = m.normal_stiffness
+            out[f"{prefix}_k_t"] = m.tangential_stiffness
+        out[f"{prefix}_x_gamma_t"] = m.x_gamma_t
+        out[f"{prefix}_mu"] = m.friction
+        if m.rolling:
+            for key, value in zip(("k_roll", "gamma_roll", "mu_roll"), m.rolling, strict=True):
+                out[f"{prefix}_{key}"] = value
+
+    for name, t in types.items():
+        out[f"type{t}_material"] = name
+    for p in pairs:
+        put(f"pair_{p.i}_{p.j}", p.model)
+    for w in walls:
+        put(w.fix_id, w.model)
+    if bonds:
+        for k, b in enumerate(bonds):
+            for key, value in zip(BOND_COEFFICIENTS, b.coefficients, strict=True):
+                out[f"bond{k + 1}_{key}"] = value
+            out[f"bond{k + 1}_r0"] = b.length_m
+        out["bond_smooth"] = "no"
+        out["bond_criterion"] = BOND_CRITERION
+    if scenario.local_damping > 0:
+        out["damping_cundall_gamma_lin"] = scenario.local_damping
+        out["damping_cundall_gamma_ang"] = scenario.local_damping
+    return out
+
+
+# --- render: the plan as text ----------------------------------------------------------------
+
+def _model_text(m: ContactModel) -> dict:
+    """The words and numbers of ``macros.j2``'s ``granular_model``."""
+    def opt(x: float | None) -> str | None:
+        return None if x is None else num(x)
+
+    return {"normal": m.normal, "restitution": num(m.restitution),
+            "limit_damping": m.limit_damping, "friction": num(m.friction),
+            "youngs_modulus": num(m.youngs_modulus), "poisson_ratio": num(m.poisson_ratio),
+            "normal_stiffness": opt(m.normal_stiffness),
+            "tangential_stiffness": opt(m.tangential_stiffness), "x_gamma_t": num(m.x_gamma_t),
+            "rolling": (dict(zip(("k_roll", "gamma_roll", "mu_roll"), map(num, m.rolling),
+                                 strict=True)) if m.rolling else None)}
+
+
+def _wall_text(w: WallModel) -> dict:
+    entry = {"fix_id": w.fix_id, "group": w.group, "model": _model_text(w.model)}
+    if w.axis is not None:
+        pos = num(w.point_m["xyz".index(w.axis)])
+        entry.update(style="plane", axis=w.axis, lo=pos if w.sign > 0 else "NULL",
+                     hi="NULL" if w.sign > 0 else pos)
+    else:
+        entry.update(style="region", region_id=f"{w.fix_id}_plane",
+                     point=[num(c) for c in w.point_m], normal=[num(c) for c in w.normal])
+    return entry
+
+
+def _render(p: LammpsPlan, engine_name: str) -> InputBundle:
+    """The input script and data file from the plan alone (pure)."""
+    env = template_environment("lammps", trim_blocks=False)
+    bonded = p.bonded
+    atom_style = "bpm/sphere" if bonded else "sphere"
+    spheres = []
+    for s in p.spheres:
+        x, v, w = s.position_m, s.velocity_m_s, s.angular_velocity_rad_s
+        spheres.append({"id": s.id, "type": s.type, "diameter": num(s.diameter_m),
+                        "density": num(s.density_kg_m3),
+                        "x": num(x[0]), "y": num(x[1]), "z": num(x[2]),
+                        "vx": num(v[0]), "vy": num(v[1]), "vz": num(v[2]),
+                        "wx": num(w[0]), "wy": num(w[1]), "wz": num(w[2])})
+    bond_types = [dict(type=t, **{k: num(c) for k, c in zip(BOND_COEFFICIENTS, coeff,
+                                                             strict=True)})
+                  for t, coeff in p.bond_types.items()]
+    bonds = [{"type": b.type, "i": b.i, "j": b.j} for b in p.bonds]
+    walls = [_wall_text(w) for w in p.walls]
+    gravity = ({"magnitude": num(p.gravity[0]), "direction": [num(c) for c in p.gravity[1]]}
+               if p.gravity else None)
+    loads = [{"sphere_id": ld.sphere_id, "direction": [num(c) for c in ld.direction],
+              "expression": load_expression(ld.first, ld.hinges)} for ld in p.loads]
+
+    columns = ["id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
+               "f_contact_force[1]", "f_contact_force[2]", "f_contact_force[3]"]
+    if bonded:
+        columns.append("c_nbond")
+    for w in walls:
+        columns += [f"f_{w['fix_id']}[{k}]" for k in (1, 2, 3, 4)]
+    mobile = [s.id for s in p.spheres if not s.fixed]
+    fixed = [s.id for s in p.spheres if s.fixed]
+    context = {
+        "atom_style": atom_style, "bonded": bonded, "data_file": DATA_FILE,
+        "mobile_ids": _id_list(mobile) if mobile else "0",
+        "fixed_ids": _id_list(fixed) if fixed else "",
+        "types": [{"type": k + 1} for k in range(len(p.type_materials))],
+        "pair_coeffs": [{"i": q.i, "j": q.j, "model": _model_text(q.model)} for q in p.pairs],
+        "skin": num(p.skin_m), "neighbor_style": p.neighbor_style,
+        "bond_types": bond_types, "bond_break": "yes" if p.bond_break else "no", "walls": walls,
+        "comm_cutoff": num(p.comm_cutoff_m) if p.comm_cutoff_m is not None else None,
+        "gravity": gravity, "loads": loads,
+        "local_damping": num(p.local_damping) if p.local_damping > 0 else None,
+        "integrator": "nve/bpm/sphere" if bonded else "nve/sphere",
+        "pair_contacts": len(p.spheres) > 1, "output_every": p.output_every,
+        "contacts_file": CONTACTS_FILE, "broken_file": BROKEN_FILE,
+        "particles_file": PARTICLES_FILE, "particle_columns": " ".join(columns),
+        "dt": num(p.dt_s), "n_steps": p.n_steps, "thermo_every": p.thermo_every,
+    }
+    data_context = {"spheres": spheres, "n_types": len(p.type_materials), "bonded": bonded,
+                    "bonds": bonds, "bond_types": bond_types, "atom_style": atom_style,
+                    "box": [num(b) for b in p.box]}
+    files = {INPUT_FILE: env.get_template("in.lammps.j2").render(**context),
+             DATA_FILE: env.get_template("spheres.data.j2").render(**data_context)}
+    files.update(scenario_file(p.scenario))
+    return InputBundle(engine=engine_name, files=files, entry=INPUT_FILE)
 
 
 class LammpsEngine(Engine):
@@ -189,6 +567,12 @@ class LammpsEngine(Engine):
     #: measured here: start-up 0.25 s, 22 µs per step of a sphere pair, 1.5e6 particle-steps/s
     #: in a settled bed
     speed = (0.25, 2.2e-5, 1.5e6)
+    style = ("tab:green", ":")
+    models = {"bond_failure": ModelChoice(
+        "additive", "BPM bond_style bpm/rotational breaks a bond when " + BOND_CRITERION
+        + ": one additive criterion of the normal and shear forces and the bending and "
+        "twisting moments, each over its strength (docs/engines.md#lammps-bonds)")}
+    mpi = True
 
     def __init__(self, profile=None) -> None:
         super().__init__(profile)
@@ -216,7 +600,7 @@ class LammpsEngine(Engine):
 
     @staticmethod
     def mpi_launcher(n_ranks: int) -> list[str]:
-        """A launcher prefix for the profile (``launcher = [...]``): the mpich wheel's mpiexec."""
+        """A launcher prefix for ``n_ranks`` MPI ranks: the mpich wheel's mpiexec."""
         return [str(Path(sys.prefix) / "bin" / "mpiexec"), "-n", str(int(n_ranks))]
 
     def executable(self) -> str | None:
@@ -234,9 +618,11 @@ class LammpsEngine(Engine):
             files.append(files[0].parent / "liblammps.so")
         return files
 
-    def environment(self) -> dict[str, str]:
-        """The profile environment plus the wheel's library path (never the user's job)."""
-        env = self.profile.environment()
+    def launch(self) -> Launch:
+        """The profile's launcher, environment and threads, with the wheel's libraries (the
+        mpich wheel's libmpi, liblammps) in front of LD_LIBRARY_PATH: never the user's job."""
+        launch = super().launch()
+        env = dict(launch.env)
         dirs = [str(self.mpi_library_dir())]
         pkg = self.wheel_package_dir()
         if pkg is not None:
@@ -244,10 +630,12 @@ class LammpsEngine(Engine):
         if env.get("LD_LIBRARY_PATH"):
             dirs.append(env["LD_LIBRARY_PATH"])
         env["LD_LIBRARY_PATH"] = os.pathsep.join(dirs)
-        return env
+        return Launch(launch.launcher, env, launch.threads)
 
     def _detect_version(self, exe: str) -> str:
-        out = probe([exe, "-h"], env=self.environment(), timeout_s=self.probe_timeout_s)
+        """The version from ``lmp -h``, and the build's packages (kept with the availability,
+        so probed once)."""
+        out = probe([exe, "-h"], env=dict(self.launch().env), timeout_s=self.probe_timeout_s)
         text = out.stdout
         m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.+)", text)
         if out.returncode != 0 or not m:
@@ -259,250 +647,38 @@ class LammpsEngine(Engine):
             raise ValueError(f"{exe} was built without the GRANULAR package")
         return m.group(1).strip()
 
+    def packages(self) -> tuple[str, ...]:
+        """The installed build's packages (``lmp -h``, probed once with the availability);
+        empty when LAMMPS is not available."""
+        self.availability()
+        return self._packages
+
     def capabilities(self) -> list[str]:
+        caps = super().capabilities()
         if not self.available():
-            return []
-        caps = [p for p in ("GRANULAR", "BPM") if p in self._packages]
-        return caps + [f for f in FEATURES if f != "bonds" or "BPM" in self._packages]
+            return caps
+        packages = self.packages()
+        return ([p for p in ("GRANULAR", "BPM") if p in packages]
+                + [f for f in FEATURES if f != "bonds" or "BPM" in packages] + caps)
 
-    # --- support ---------------------------------------------------------------------------
+    # --- plan and render (pure) ------------------------------------------------------------
+    def plan(self, scenario: Scenario) -> LammpsPlan:
+        return _plan(scenario)
+
     def supports(self, scenario: Scenario) -> Support:
-        law = scenario.contact
-        if scenario.capillary is not None:
-            return Support(False, "LAMMPS pair granular has no liquid-bridge (capillary) model")
-        zeta = damping.damping_ratio(law.restitution, law.damping_law)
-        if damping.engine_restitution(zeta) is None:
-            return Support(False, f"restitution {law.restitution!r} with damping_law "
-                           f"{law.damping_law} needs damping ratio {zeta:.4g} >= 1 (overdamped); "
-                           "LAMMPS takes the damping only as a coefficient of restitution "
-                           "(damping coeff_restitution), which cannot express it. Use a larger "
-                           "restitution (a clamped contact cannot rebound below e^-2 = 0.135 "
-                           "unless overdamped)")
-        if scenario.bonds:
-            self.availability()
-            if self._packages and "BPM" not in self._packages:
+        """The plan's answer, then the build's: bonds need the BPM package."""
+        support = super().supports(scenario)
+        if support and scenario.bonds:
+            packages = self.packages()
+            if packages and "BPM" not in packages:
                 return Support(False, "this LAMMPS build lacks the BPM package (bonds)")
-        return SUPPORTED
+        return support
 
-    # --- render ----------------------------------------------------------------------------
-    def _types(self, scenario: Scenario) -> dict[str, int]:
-        used = {s.material for s in scenario.spheres}
-        names = [m.name for m in scenario.materials if m.name in used]
-        return {name: k + 1 for k, name in enumerate(names)}
+    def render_plan(self, plan: Plan) -> InputBundle:
+        assert isinstance(plan, LammpsPlan)
+        return _render(plan, self.name)
 
-    def _contact_model(self, scenario: Scenario, sphere_mat: Material, other: Material,
-                       r_star: float) -> dict:
-        """The granular model arguments of one contact class (numbers already formatted)."""
-        law = scenario.contact
-        zeta = damping.damping_ratio(law.restitution, law.damping_law)
-        e_engine = damping.engine_restitution(zeta)
-        if e_engine is None:
-            raise InputError("restitution", law.restitution, self.supports(scenario).reason)
-        e_x, nu_x = partner_material(sphere_mat.youngs_modulus_Pa, sphere_mat.poisson_ratio,
-                                     other.youngs_modulus_Pa, other.poisson_ratio)
-        e_star, g_star = lammps_moduli(e_x, nu_x)
-        overlap = _expected_overlap(scenario)
-        model = {"normal": law.normal_model, "restitution": e_engine,
-                 "limit_damping": not law.tension_at_separation, "friction": law.friction,
-                 "youngs_modulus": e_x, "poisson_ratio": nu_x, "E_eff": e_star, "G_eff": g_star,
-                 "zeta": zeta}
-        if law.normal_model == "hertz":
-            x_gamma_t = 2.0 * math.sqrt(g_star / e_star)
-            k_t_expected = 8.0 * g_star * math.sqrt(r_star * overlap)
-            model.update(normal_stiffness=None, tangential_stiffness=None)
-        else:
-            x_gamma_t = 1.0
-            k_t_expected = float(law.normal_stiffness_N_m)
-            model.update(normal_stiffness=float(law.normal_stiffness_N_m),
-                         tangential_stiffness=float(law.normal_stiffness_N_m))
-        model["x_gamma_t"] = x_gamma_t if law.tangential_damping else 0.0
-        model["rolling"] = ({"k_roll": k_t_expected, "gamma_roll": 0.0,
-                             "mu_roll": law.rolling_friction}
-                            if law.rolling_friction > 0.0 else None)
-        return model
-
-    @staticmethod
-    def _format(model: dict) -> dict:
-        out = {}
-        for key, value in model.items():
-            if isinstance(value, bool) or isinstance(value, str) or value is None:
-                out[key] = value
-            elif isinstance(value, dict):
-                out[key] = {k: num(v) for k, v in value.items()}
-            else:
-                out[key] = num(value)
-        return out
-
-    def _pair_models(self, scenario: Scenario) -> list[tuple[int, int, dict]]:
-        types = self._types(scenario)
-        radius = {}
-        for s in scenario.spheres:
-            radius.setdefault(s.material, []).append(s.radius_m)
-        out = []
-        names = list(types)
-        for a_i, a in enumerate(names):
-            for b in names[a_i:]:
-                ra, rb = min(radius[a]), min(radius[b])
-                model = self._contact_model(scenario, scenario.material(a), scenario.material(b),
-                                            ra * rb / (ra + rb))
-                out.append((types[a], types[b], model))
-        return out
-
-    def _wall_models(self, scenario: Scenario) -> list[dict]:
-        types = self._types(scenario)
-        out = []
-        for k, w in enumerate(scenario.walls):
-            for name, t in types.items():
-                r_min = min(s.radius_m for s in scenario.spheres if s.material == name)
-                model = self._contact_model(scenario, scenario.material(name),
-                                            scenario.material(w.material), r_min)
-                out.append({"wall": w, "index": k + 1, "type": t, "model": model,
-                            "fix_id": f"wall{k + 1}_type{t}", "group": f"type{t}"})
-        return out
-
-    @staticmethod
-    def _bond_geometry(scenario: Scenario) -> list[dict]:
-        """Per bond: the beam coefficients of the parallel bond (physics.md section 5.4)."""
-        bm = scenario.bond_material
-        out = []
-        for b in scenario.bonds:
-            si, sj = scenario.sphere(b.i), scenario.sphere(b.j)
-            length = math.dist(si.position_m, sj.position_m)
-            rb = bm.radius_ratio * min(si.radius_m, sj.radius_m)
-            area, inertia, polar = math.pi * rb**2, math.pi * rb**4 / 4.0, math.pi * rb**4 / 2.0
-            e_b, g_b = bm.youngs_modulus_Pa, bm.shear_modulus_Pa
-            sig, tau = bm.tensile_strength_Pa, bm.shear_strength_Pa
-            def strength(x: float) -> float:
-                return UNBREAKABLE if math.isinf(x) else x
-
-            out.append({
-                "i": b.i, "j": b.j, "L_b": length, "R_b": rb, "A": area, "I": inertia, "J": polar,
-                "k_r": e_b * area / length, "k_s": g_b * area / length,
-                "k_t": g_b * polar / length, "k_b": e_b * inertia / length,
-                "f_rc": strength(sig * area), "f_sc": strength(tau * area),
-                "tau_tc": strength(tau * polar / rb), "tau_bc": strength(sig * inertia / rb)})
-        return out
-
-    @staticmethod
-    def _box(scenario: Scenario) -> list[float]:
-        """A fixed box around everything the run can reach (atoms leaving it are 'lost')."""
-        r_max = max(s.radius_m for s in scenario.spheres)
-        m_min = min(s.mass_kg for s in scenario.spheres)
-        t = scenario.n_steps * scenario.dt_s
-        v_max = max(math.hypot(*s.velocity_m_s) for s in scenario.spheres)
-        f_max = sum(max(abs(f) for f in ld.forces_N) + abs(
-            (ld.forces_N[-1] - ld.forces_N[-2]) / (ld.times_s[-1] - ld.times_s[-2]) * t
-            if len(ld.times_s) > 1 else 0.0) for ld in scenario.loads)
-        a_max = math.hypot(*scenario.gravity_m_s2) + f_max / m_min
-        margin = max(10.0 * r_max, 2.0 * (v_max * t + 0.5 * a_max * t * t) + 4.0 * r_max)
-        box = []
-        for k in range(3):
-            coords = [s.position_m[k] for s in scenario.spheres]
-            coords += [w.point_m[k] for w in scenario.walls]
-            box += [min(coords) - margin, max(coords) + margin]
-        return box
-
-    def render(self, scenario: Scenario) -> InputBundle:
-        support = self.supports(scenario)
-        if not support:
-            raise InputError("scenario", scenario.name,
-                             f"something LAMMPS can run: {support.reason}")
-        env = _environment_template()
-        types = self._types(scenario)
-        bonded = bool(scenario.bonds)
-        atom_style = "bpm/sphere" if bonded else "sphere"
-        ordered = sorted(scenario.spheres, key=lambda s: s.id)
-
-        spheres = []
-        for s in ordered:
-            v = (0.0, 0.0, 0.0) if s.fixed else s.velocity_m_s
-            w = (0.0, 0.0, 0.0) if s.fixed else s.angular_velocity_rad_s
-            spheres.append({"id": s.id, "type": types[s.material], "diameter": num(2 * s.radius_m),
-                            "density": num(s.density_kg_m3),
-                            "x": num(s.position_m[0]), "y": num(s.position_m[1]),
-                            "z": num(s.position_m[2]), "vx": num(v[0]), "vy": num(v[1]),
-                            "vz": num(v[2]), "wx": num(w[0]), "wy": num(w[1]), "wz": num(w[2])})
-
-        bond_types, bonds = [], []
-        if bonded:
-            keys: dict[tuple, int] = {}
-            for g in self._bond_geometry(scenario):
-                coeff = tuple(g[k] for k in ("k_r", "k_s", "k_t", "k_b", "f_rc", "f_sc",
-                                             "tau_tc", "tau_bc"))
-                if coeff not in keys:
-                    keys[coeff] = len(keys) + 1
-                    bond_types.append(dict(type=keys[coeff], **{
-                        k: num(v) for k, v in zip(("k_r", "k_s", "k_t", "k_b", "f_rc", "f_sc",
-                                                   "tau_tc", "tau_bc"), coeff, strict=True)}))
-                bonds.append({"type": keys[coeff], "i": g["i"], "j": g["j"]})
-        bm = scenario.bond_material
-        bond_break = "yes" if bonded and not (math.isinf(bm.tensile_strength_Pa)
-                                              and math.isinf(bm.shear_strength_Pa)) else "no"
-
-        walls = []
-        for wm in self._wall_models(scenario):
-            w: Wall = wm["wall"]
-            axis = _axis_of(w.normal)
-            entry = {"fix_id": wm["fix_id"], "group": wm["group"],
-                     "model": self._format(wm["model"])}
-            if axis is not None:
-                pos = num(w.point_m["xyz".index(axis[0])])
-                entry.update(style="plane", axis=axis[0], lo=pos if axis[1] > 0 else "NULL",
-                             hi="NULL" if axis[1] > 0 else pos)
-            else:
-                entry.update(style="region", region_id=f"{wm['fix_id']}_plane",
-                             point=[num(c) for c in w.point_m],
-                             normal=[num(c) for c in w.normal])
-            walls.append(entry)
-
-        g = scenario.gravity_m_s2
-        g_mag = math.sqrt(sum(c * c for c in g))
-        gravity = ({"magnitude": num(g_mag), "direction": [num(c / g_mag) for c in g]}
-                   if g_mag > 0.0 else None)
-        loads = [{"sphere_id": ld.sphere_id, "direction": [num(c) for c in ld.direction],
-                  "expression": load_expression(ld.times_s, ld.forces_N)}
-                 for ld in scenario.loads]
-
-        columns = ["id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
-                   "f_contact_force[1]", "f_contact_force[2]", "f_contact_force[3]"]
-        if bonded:
-            columns.append("c_nbond")
-        for w in walls:
-            columns += [f"f_{w['fix_id']}[{k}]" for k in (1, 2, 3, 4)]
-
-        mobile = [s.id for s in ordered if not s.fixed]
-        fixed = [s.id for s in ordered if s.fixed]
-        r_max = max(s.radius_m for s in scenario.spheres)
-        context = {
-            "atom_style": atom_style, "bonded": bonded, "data_file": DATA_FILE,
-            "mobile_ids": _id_list(mobile) if mobile else "0",
-            "fixed_ids": _id_list(fixed) if fixed else "",
-            "types": [{"type": t} for t in types.values()],
-            "pair_coeffs": [{"i": i, "j": j, "model": self._format(m)}
-                            for i, j, m in self._pair_models(scenario)],
-            "skin": num(0.5 * r_max),
-            "neighbor_style": "nsq" if len(ordered) <= NSQ_MAX_SPHERES else "bin",
-            "bond_types": bond_types, "bond_break": bond_break, "walls": walls,
-            # ghosts must reach across the longest bond, stretched (LAMMPS warns otherwise)
-            "comm_cutoff": num(2.0 * max(g["L_b"] for g in self._bond_geometry(scenario))
-                               + 0.5 * r_max) if bonded else None,
-            "gravity": gravity, "loads": loads,
-            "local_damping": num(scenario.local_damping) if scenario.local_damping > 0 else None,
-            "integrator": "nve/bpm/sphere" if bonded else "nve/sphere",
-            "pair_contacts": len(ordered) > 1, "output_every": int(scenario.output_every),
-            "contacts_file": CONTACTS_FILE, "broken_file": BROKEN_FILE,
-            "particles_file": PARTICLES_FILE, "particle_columns": " ".join(columns),
-            "dt": num(scenario.dt_s), "n_steps": int(scenario.n_steps),
-            "thermo_every": max(int(scenario.output_every), int(scenario.n_steps) // 100, 1),
-        }
-        data_context = {"spheres": spheres, "n_types": len(types), "bonded": bonded,
-                        "bonds": bonds, "bond_types": bond_types, "atom_style": atom_style,
-                        "box": [num(b) for b in self._box(scenario)]}
-        files = {INPUT_FILE: env.get_template("in.lammps.j2").render(**context),
-                 DATA_FILE: env.get_template("spheres.data.j2").render(**data_context)}
-        files.update(scenario_file(scenario))
-        return InputBundle(engine=self.name, files=files, entry=INPUT_FILE)
-
+    # --- run -------------------------------------------------------------------------------
     def command(self, bundle: InputBundle, workdir: Path) -> list[str]:
         exe = self.executable()
         if exe is None:
@@ -516,6 +692,9 @@ class LammpsEngine(Engine):
             raise UnstableRun(f"LAMMPS reports a numerical blow-up: {marker!r}",
                               **self.evidence(record))
         super().check_output(record)
+
+    def stepping_time(self, workdir: Path) -> tuple[float | None, str]:
+        return stepping_time_from_log(Path(workdir) / LOG_FILE)
 
     # --- read ------------------------------------------------------------------------------
     def read(self, workdir: Path) -> Trajectory:
@@ -547,8 +726,7 @@ class LammpsEngine(Engine):
         bonds = self._read_bonds(workdir, scenario, table, evidence)
         contacts = self._read_contacts(workdir, scenario, table, bonds)
         energy = mechanical_energy(particles, scenario)
-        traj = Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy)
-        return self.check_trajectory(traj, workdir, scenario)
+        return Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy)
 
     def _read_bonds(self, workdir, scenario, table, evidence) -> pd.DataFrame | None:
         if not scenario.bonds:
@@ -577,21 +755,19 @@ class LammpsEngine(Engine):
         rows = []
         radius = {s.id: s.radius_m for s in scenario.spheres}
         dt = scenario.dt_s
-        wall_models = self._wall_models(scenario)
+        walls = self.plan(scenario).walls
         for step, col in table:
             ids = col["id"].astype(int)
             pos = np.column_stack([col["x"], col["y"], col["z"]])
-            for wm in wall_models:
-                w: Wall = wm["wall"]
-                fid = wm["fix_id"]
-                flag = col[f"f_{fid}[1]"]
-                force = np.column_stack([col[f"f_{fid}[{k}]"] for k in (2, 3, 4)])
+            for w in walls:
+                flag = col[f"f_{w.fix_id}[1]"]
+                force = np.column_stack([col[f"f_{w.fix_id}[{k}]"] for k in (2, 3, 4)])
                 n = np.asarray(w.normal)
                 for k in np.nonzero(flag != 0.0)[0]:
                     fn = float(force[k] @ n)
                     ft = float(np.linalg.norm(force[k] - fn * n))
                     overlap = radius[ids[k]] - float((pos[k] - np.asarray(w.point_m)) @ n)
-                    rows.append((step * dt, int(ids[k]), w.id, overlap, fn, ft))
+                    rows.append((step * dt, int(ids[k]), w.wall_id, overlap, fn, ft))
         path = workdir / CONTACTS_FILE
         if path.exists() and len(scenario.spheres) > 1:
             intact = set()
@@ -608,55 +784,6 @@ class LammpsEngine(Engine):
                     rows.append((step * dt, i, j, overlap, force, ft))
         return pd.DataFrame(rows, columns=["t_s", "i", "j", "overlap_m", "fn_N", "ft_N"]
                             ).sort_values(["t_s", "i", "j"], kind="stable")
-
-    # --- native parameters -----------------------------------------------------------------
-    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
-        law = scenario.contact
-        zeta = damping.damping_ratio(law.restitution, law.damping_law)
-        e_engine = damping.engine_restitution(zeta)
-        out: dict[str, float | str] = {
-            "dt": scenario.dt_s, "run_steps": float(scenario.n_steps),
-            "damping": "coeff_restitution", "damping_ratio": zeta,
-            "coeff_restitution": e_engine if e_engine is not None else "unsupported (zeta >= 1)",
-            "limit_damping": "no" if law.tension_at_separation else "yes",
-        }
-        if e_engine is None:
-            return out
-        types = self._types(scenario)
-
-        def put(prefix: str, m: dict) -> None:
-            if m["normal"] == "hertz":
-                out[f"{prefix}_E"] = m["youngs_modulus"]
-                out[f"{prefix}_nu"] = m["poisson_ratio"]
-                out[f"{prefix}_E_eff"] = m["E_eff"]
-                out[f"{prefix}_G_eff"] = m["G_eff"]
-            else:
-                out[f"{prefix}_k_n"] = m["normal_stiffness"]
-                out[f"{prefix}_k_t"] = m["tangential_stiffness"]
-            out[f"{prefix}_x_gamma_t"] = m["x_gamma_t"]
-            out[f"{prefix}_mu"] = m["friction"]
-            if m["rolling"]:
-                out[f"{prefix}_k_roll"] = m["rolling"]["k_roll"]
-                out[f"{prefix}_gamma_roll"] = m["rolling"]["gamma_roll"]
-                out[f"{prefix}_mu_roll"] = m["rolling"]["mu_roll"]
-
-        for name, t in types.items():
-            out[f"type{t}_material"] = name
-        for i, j, m in self._pair_models(scenario):
-            put(f"pair_{i}_{j}", m)
-        for wm in self._wall_models(scenario):
-            put(f"wall{wm['index']}_type{wm['type']}", wm["model"])
-        if scenario.bonds:
-            for k, g in enumerate(self._bond_geometry(scenario)):
-                for key in ("k_r", "k_s", "k_t", "k_b", "f_rc", "f_sc", "tau_tc", "tau_bc"):
-                    out[f"bond{k + 1}_{key}"] = g[key]
-                out[f"bond{k + 1}_r0"] = g["L_b"]
-            out["bond_smooth"] = "no"
-            out["bond_criterion"] = "f_r/f_rc + |f_s|/f_sc + |tau_b|/tau_bc + |tau_t|/tau_tc >= 1"
-        if scenario.local_damping > 0:
-            out["damping_cundall_gamma_lin"] = scenario.local_damping
-            out["damping_cundall_gamma_ang"] = scenario.local_damping
-        return out
 
 
 def _id_list(ids: list[int]) -> str:

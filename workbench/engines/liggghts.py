@@ -1,6 +1,7 @@
 """LIGGGHTS-PUBLIC 3.8 adapter (Debian package ``liggghts``, command ``liggghts``).
 
-How a :class:`~workbench.scenario.Scenario` is expressed (engines.md §2, §5, §7):
+How a :class:`~workbench.scenario.Scenario` is expressed (docs/engines.md#liggghts): ``plan``
+puts every number LIGGGHTS is given into a :class:`LiggghtsPlan`, ``render_plan`` writes it.
 
 * ``units si`` + ``hard_particles yes`` (LIGGGHTS refuses E > 1e9 Pa without it), ``atom_style
   granular``, ``atom_modify map array``, ``communicate single vel yes``, ``newton off``,
@@ -8,49 +9,52 @@ How a :class:`~workbench.scenario.Scenario` is expressed (engines.md §2, §5, �
   so a blow-up shows as energy growth or non-finite numbers, never as silently lost atoms; lost
   atoms are an error anyway, ``thermo_modify lost error``). Spheres come from a data file (ids,
   types, diameters, densities, positions, velocities and angular velocities), so the input scales
-  to thousands of spheres.
+  to thousands of spheres (docs/engines.md#liggghts-input-conventions).
 * Materials per atom type with ``fix property/global``. Hertz: one type per sphere material plus
-  one type per wall material; LIGGGHTS mixes Y* = 1/((1-nu_i^2)/Y_i + (1-nu_j^2)/Y_j) and
-  G* = 1/(2(2-nu_i)(1+nu_i)/Y_i + 2(2-nu_j)(1+nu_j)/Y_j) exactly, so a finite wall material is
-  given as it is. A rigid wall (E = inf) is a wall type with E_w = ``RIGID_WALL_FACTOR`` x the
-  largest sphere E: the wall's compliance is then below half an ulp of the sphere's, and Y*, G*
-  round to exactly E/(1-nu^2) and G/(2-nu) in double precision (a factor 1e6, which engines.md
-  measured within 0.0014 %, would leave a relative error of 1e-6).
-* Hertz damping: LIGGGHTS derives beta = ln e / sqrt(ln^2 e + pi^2) from ``coefficientRestitution``
-  (the standard law) and gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), so the engine is given
-  e_engine = ``engine_restitution(damping_ratio(e, law))`` (for ``standard`` exactly e).
-  LIGGGHTS refuses e_engine <= 0.05; e = 1 gives beta = 0 (no damping).
+  one type per wall material; LIGGGHTS mixes (E, ν) of the two types by the compliance sums of
+  ``own_solver.materials.contact_moduli`` (docs/theory.md#how-the-engines-mix-the-moduli), so a
+  finite wall material is given as it is. A rigid wall (E = inf) is a wall type with E_w =
+  ``RIGID_WALL_FACTOR`` x the largest sphere E: the wall's compliance is then below half an ulp
+  of the sphere's, and Y*, G* round to exactly the rigid-wall values in double precision
+  (docs/engines.md#liggghts-wall-materials).
+* Hertz damping: LIGGGHTS derives its damping from ``coefficientRestitution`` by the standard
+  law, so the engine is given e_engine = ``engine_restitution(damping_ratio(e, law))`` (for
+  ``standard`` exactly e). LIGGGHTS refuses e_engine <= 0.05; e = 1 gives no damping
+  (docs/engines.md#liggghts-hertz-model).
 * Hooke with a given k_n: ``model hooke/stiffness`` with ``kn``, ``kt`` = k_n and ``gamman`` =
   ``gammat`` = 2 zeta sqrt(k_n / m*) per type pair (LIGGGHTS multiplies gamma by the contact's
-  m*, so c_n = 2 zeta sqrt(m* k_n)). m* must then be a property of the type pair: spheres get one
-  type per (material, mass, fixed) class; a wall contact has m* = m_i, a contact with a fixed
-  sphere m* = m of the moving one.
+  m*). m* must then be a property of the type pair: spheres get one type per (material, mass,
+  fixed) class; a wall contact has m* = m_i, a contact with a fixed sphere m* = m of the moving
+  one (docs/engines.md#liggghts-hooke-model).
 * ``tension_at_separation=false`` -> ``limitForce on`` on the pair style and on every wall;
   ``tangential_damping`` -> ``tangential_damping on|off``; rolling resistance ->
-  ``rolling_friction epsd2`` (k_r = k_t R*^2, torque capped at mu_r R* F_n) on both.
+  ``rolling_friction epsd2`` on both (docs/engines.md#liggghts-tangential-and-rolling-models).
 * Walls: ``fix wall/gran ... primitive type T xplane|yplane|zplane c``, one per wall. A primitive
   plane acts on both of its sides, so every sphere must start on the side its normal points to.
   Walls that are not axis-aligned are unsupported (no mesh walls here).
 * Fixed spheres: ``fix freeze`` (force and torque zeroed every step, never integrated, velocity
   set to zero); LIGGGHTS' pair style then treats them as infinitely heavy (meff = mass of the
   moving partner), like a wall.
-* Gravity: ``fix gravity``; loads: ``fix addforce`` with equal-style variables, the piecewise-linear
-  magnitude written as f0 + sum_k (s_k - s_{k-1}) (t > t_{k-1}) (t - t_{k-1}) with t = step*dt,
-  which is :meth:`Load.magnitude_N` exactly (constant before the first point, last slope extended).
+* Gravity: ``fix gravity``; loads: ``fix addforce`` with equal-style variables, the
+  piecewise-linear magnitude written as the hinge sum of ``own_solver.loads.hinge_terms`` in
+  t = step*dt, which is :meth:`Load.magnitude_N` exactly
+  (docs/engines.md#liggghts-fixed-spheres-gravity-and-loads).
 * Output: ``dump custom`` every ``output_every`` steps with 17 significant digits, sorted by id,
   plus a ``write_dump`` of the last step when it is not a multiple of ``output_every``. A dump is
   written at the end of a step, after the forces of the new positions and the second velocity
   half-step, so x, v, omega and f of a row are all at t = step*dt. The force is ``fix
   store/force`` placed after the walls and before gravity, loads and freeze: the contact force
-  (pair + walls) only, also for fixed spheres.
+  (pair + walls) only, also for fixed spheres (docs/engines.md#liggghts-output-and-realignment).
 
-Unsupported (``supports`` says why): bonds, local damping, capillary bridges, non-axis-aligned
-walls, spheres behind a wall, materials outside LIGGGHTS' sanity limits (E >= 5e6 Pa, nu in
-[0, 0.5]), a restitution whose engine value is <= 0.05 or overdamped (Hertz).
+Unsupported (``plan`` raises :class:`~workbench.engines.base.Unsupported` with the reason): bonds,
+local damping, capillary bridges, non-axis-aligned walls, spheres behind a wall, materials
+outside LIGGGHTS' sanity limits (E >= 5e6 Pa, nu in [0, 0.5]), a restitution whose engine value
+is <= 0.05 or overdamped (Hertz), more than ``MAX_TYPES`` atom types.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import math
@@ -66,21 +70,19 @@ import jinja2
 import numpy as np
 import pandas as pd
 
+from own_solver.damping import zeta_from_restitution
+from own_solver.loads import hinge_terms
+from own_solver.materials import contact_moduli
+from own_solver.normal import hertz_force
+
 from .. import damping
 from ..errors import EngineRunError, ParseError, UnstableRun
 from ..scenario import Scenario
 from ..trajectory import Trajectory, mechanical_energy
-from .base import (
-    Engine,
-    InputBundle,
-    RunRecord,
-    Support,
-    output_tail,
-    probe,
-    scenario_file,
-    template_environment,
-    template_folder,
-)
+from .base import Engine, InputBundle, Plan, Unsupported, scenario_file
+from .logs import stepping_time_from_log
+from .process import RunRecord, output_tail, probe
+from .templates import template_environment
 
 ENTRY_FILE = "in.liggghts"
 DATA_FILE = "spheres.data"
@@ -96,7 +98,6 @@ MIN_YOUNGS_MODULUS_PA = 5e6
 MIN_RESTITUTION = 0.05
 #: peratomtypepair tables grow as n^2; Hooke needs one type per (material, mass, fixed) class.
 MAX_TYPES = 64
-#: All-pairs overlap evaluation (energy table) up to this many spheres, a k-d tree beyond.
 
 VERSION_RE = re.compile(r"LIGGGHTS \(Version (LIGGGHTS-\S+ [0-9][0-9.]*)")
 #: Error lines that mean a numerical blow-up rather than bad input.
@@ -110,9 +111,8 @@ PARTICLE_FROM_DUMP = {"x": "x_m", "y": "y_m", "z": "z_m", "vx": "vx_m_s", "vy": 
                       "omegaz": "wz_rad_s", "f_contact_force[1]": "fx_N",
                       "f_contact_force[2]": "fy_N", "f_contact_force[3]": "fz_N"}
 
-
-class Unsupported(Exception):
-    """Raised while planning a scenario LIGGGHTS cannot express; the message is the reason."""
+Vector = tuple[float, float, float]
+Matrix = tuple[tuple[float, ...], ...]
 
 
 # --- formatting: typed numbers only ----------------------------------------------------------
@@ -132,7 +132,7 @@ def on_off(flag: bool) -> str:
     return "on" if flag else "off"
 
 
-# --- the plan: everything render, supports and native_parameters share -----------------------
+# --- the plan: every number LIGGGHTS is given, in SI -----------------------------------------
 @dataclass(frozen=True)
 class AtomType:
     index: int
@@ -145,23 +145,93 @@ class AtomType:
 
 
 @dataclass(frozen=True)
-class WallPlan:
-    id: int
+class Atom:
+    """One sphere as a LIGGGHTS atom (a row of the data file)."""
+
+    atom_id: int
     type: int
-    plane: str
-    coord: float
-    side: str
+    diameter_m: float
+    density_kg_m3: float
+    position_m: Vector
+    velocity_m_s: Vector  # zero for a fixed sphere
+    omega_rad_s: Vector
 
 
 @dataclass(frozen=True)
-class Plan:
+class WallPlan:
+    id: int
+    type: int
+    plane: str  # xplane | yplane | zplane
+    coord: float
+    side: str  # +x, -z, ...
+
+
+@dataclass(frozen=True)
+class LoadPlan:
+    """A load as ``fix addforce``: direction x (F_0 + Σ Δs_k [t > t_k] (t − t_k))."""
+
+    sphere_id: int
+    atom_id: int
+    direction: Vector
+    first_N: float
+    hinges: tuple[tuple[float, float], ...]  # (Δs_k in N/s, t_k in s), own_solver.loads
+
+
+@dataclass(frozen=True)
+class LiggghtsPlan(Plan):
+    model: str  # "hertz" | "hooke/stiffness"
     types: tuple[AtomType, ...]
     sphere_types: tuple[int, ...]  # per scenario sphere, in order
+    atoms: tuple[Atom, ...]
     walls: tuple[WallPlan, ...]
     zeta: float
-    e_engine: float | None  # Hertz only
-    kn: float | None  # Hooke only
-    gamman: tuple[tuple[float, ...], ...] | None  # Hooke only, per type pair (1/s)
+    friction: float
+    rolling_friction: float  # rolling_friction epsd2 when > 0
+    tangential_damping: bool
+    limit_force: bool
+    e_engine: float | None  # Hertz only: coefficientRestitution
+    kn: float | None  # Hooke only (kt = kn)
+    gamman: Matrix | None  # Hooke only, per type pair (1/s)
+    gammat: Matrix | None  # Hooke only: gamman, or zero without tangential damping
+    gravity: tuple[float, Vector] | None  # (|g|, unit direction)
+    loads: tuple[LoadPlan, ...]
+    box_m: tuple[tuple[float, float], ...]  # (lo, hi) per axis
+    skin_m: float
+    dt_s: float
+    n_steps: int
+    output_every: int
+    thermo_every: int
+
+    @property
+    def hertz(self) -> bool:
+        return self.model == "hertz"
+
+    @property
+    def final_dump(self) -> bool:
+        """The last step is not a multiple of output_every: it is dumped separately."""
+        return self.n_steps % self.output_every != 0
+
+    @property
+    def fixed_atoms(self) -> tuple[int, ...]:
+        return tuple(a.atom_id for a, s in zip(self.atoms, self.scenario.spheres, strict=True)
+                     if s.fixed)
+
+    @property
+    def mobile_atoms(self) -> tuple[int, ...]:
+        return tuple(a.atom_id for a, s in zip(self.atoms, self.scenario.spheres, strict=True)
+                     if not s.fixed)
+
+
+def _refuse_models(scenario: Scenario) -> None:
+    if scenario.bonds or scenario.bond_material is not None:
+        raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no breakable bond model (only bond_style "
+                          "harmonic, central and unbreakable)")
+    if scenario.capillary is not None:
+        raise Unsupported("LIGGGHTS' capillary model (cohesion easo/capillary/viscous) is the "
+                          "Soulie et al. law, not the Willett law of the scenario")
+    if scenario.local_damping > 0.0:
+        raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no Cundall local (non-viscous) damping; "
+                          "fix viscous is a velocity-proportional drag, a different model")
 
 
 def _wall_plane(wall) -> tuple[str, int, float]:
@@ -176,33 +246,8 @@ def _wall_plane(wall) -> tuple[str, int, float]:
                       "implemented in this adapter)")
 
 
-def _effective_mass(m_i: float, fixed_i: bool, m_j: float | None, fixed_j: bool) -> float:
-    """LIGGGHTS' meff: m_i for a wall (m_j None), the moving partner's mass for a frozen one."""
-    if m_j is None:
-        return m_i
-    if fixed_i and not fixed_j:
-        return m_j
-    if fixed_j and not fixed_i:
-        return m_i
-    return m_i * m_j / (m_i + m_j)
-
-
-def plan(scenario: Scenario) -> Plan:
-    """Map the scenario onto atom types and LIGGGHTS parameters, or raise Unsupported."""
-    if scenario.bonds or scenario.bond_material is not None:
-        raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no breakable bond model (only bond_style "
-                          "harmonic, central and unbreakable)")
-    if scenario.capillary is not None:
-        raise Unsupported("LIGGGHTS' capillary model (cohesion easo/capillary/viscous) is the "
-                          "Soulie et al. law, not the Willett law of the scenario")
-    if scenario.local_damping > 0.0:
-        raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no Cundall local (non-viscous) damping; "
-                          "fix viscous is a velocity-proportional drag, a different model")
-    law = scenario.contact
-    hertz = law.normal_model == "hertz"
-    zeta = damping.damping_ratio(law.restitution, law.damping_law)
-
-    # sphere types
+def _sphere_types(scenario: Scenario, hertz: bool) -> tuple[list[AtomType], list[int]]:
+    """Hertz: one type per sphere material; Hooke: one per (material, mass, fixed) class."""
     types: list[AtomType] = []
     keys: dict[tuple, int] = {}
     sphere_types = []
@@ -214,12 +259,16 @@ def plan(scenario: Scenario) -> Plan:
             label = (f"sphere material {s.material}" if hertz else
                      f"sphere material {s.material}, mass {s.mass_kg!r} kg"
                      + (", fixed" if s.fixed else ""))
-            types.append(AtomType(len(types) + 1, label, mat.youngs_modulus_Pa,
-                                  mat.poisson_ratio, "sphere",
+            types.append(AtomType(len(types) + 1, label, float(mat.youngs_modulus_Pa),
+                                  float(mat.poisson_ratio), "sphere",
                                   None if hertz else s.mass_kg, s.fixed))
         sphere_types.append(keys[key])
+    return types, sphere_types
+
+
+def _walls(scenario: Scenario, types: list[AtomType]) -> list[WallPlan]:
+    """One primitive wall per wall and one wall type per wall material (appended to types)."""
     e_max = max(t.youngs_Pa for t in types)
-    # wall types, one per wall material
     wall_keys: dict[str, int] = {}
     walls = []
     for w in scenario.walls:
@@ -236,61 +285,166 @@ def plan(scenario: Scenario) -> Plan:
                 nu = mat.poisson_ratio if 0.0 <= mat.poisson_ratio <= 0.5 else 0.0
                 types.append(AtomType(len(types) + 1, f"rigid wall material {w.material} "
                                       f"(E_w = {RIGID_WALL_FACTOR:g} x max sphere E)",
-                                      RIGID_WALL_FACTOR * e_max, nu, "wall"))
+                                      RIGID_WALL_FACTOR * e_max, float(nu), "wall"))
             else:
                 types.append(AtomType(len(types) + 1, f"wall material {w.material}",
-                                      mat.youngs_modulus_Pa, mat.poisson_ratio, "wall"))
+                                      float(mat.youngs_modulus_Pa), float(mat.poisson_ratio),
+                                      "wall"))
             wall_keys[w.material] = len(types)
         walls.append(WallPlan(w.id, wall_keys[w.material], plane, coord,
                               "+" + plane[0] if sign > 0 else "-" + plane[0]))
-    if len(types) > MAX_TYPES:
-        raise Unsupported(f"the scenario needs {len(types)} LIGGGHTS atom types (Hooke damping "
-                          "is per type pair, so one type per sphere mass class); at most "
-                          f"{MAX_TYPES} are supported")
+    return walls
 
-    e_engine = kn = gamman = None
-    if hertz:
-        for t in types:
-            if t.youngs_Pa < MIN_YOUNGS_MODULUS_PA:
-                raise Unsupported(f"{t.label}: E = {t.youngs_Pa:g} Pa is below LIGGGHTS' "
-                                  f"limit youngsModulus >= {MIN_YOUNGS_MODULUS_PA:g} Pa (SI)")
-            if not 0.0 <= t.poisson <= 0.5:
-                raise Unsupported(f"{t.label}: nu = {t.poisson:g} is outside LIGGGHTS' limit "
-                                  "0 <= poissonsRatio <= 0.5")
-        if law.damping_law == "standard":
-            e_engine = law.restitution
-        else:
-            e_engine = damping.engine_restitution(zeta)
-        if e_engine is None:
-            raise Unsupported(f"restitution {law.restitution!r} with damping_law="
-                              f"{law.damping_law} needs an overdamped contact (zeta = "
-                              f"{zeta:.6g} >= 1), which no coefficientRestitution expresses")
-        if not MIN_RESTITUTION < e_engine <= 1.0:
-            clamped_min = damping.clamped_restitution(
-                damping.zeta_standard(math.nextafter(MIN_RESTITUTION, 1.0)))
-            raise Unsupported(
-                f"restitution {law.restitution!r} ({law.damping_law}) needs "
-                f"coefficientRestitution = {e_engine:.6g}, but LIGGGHTS requires "
-                f"{MIN_RESTITUTION} < coefficientRestitution <= 1 (with a clamped force it "
-                f"cannot express a restitution below {clamped_min:.4f})")
+
+def _hertz_restitution(scenario: Scenario, types: list[AtomType], zeta: float) -> float:
+    """coefficientRestitution for LIGGGHTS' standard-law damping, within its sanity limits."""
+    law = scenario.contact
+    for t in types:
+        if t.youngs_Pa < MIN_YOUNGS_MODULUS_PA:
+            raise Unsupported(f"{t.label}: E = {t.youngs_Pa:g} Pa is below LIGGGHTS' "
+                              f"limit youngsModulus >= {MIN_YOUNGS_MODULUS_PA:g} Pa (SI)")
+        if not 0.0 <= t.poisson <= 0.5:
+            raise Unsupported(f"{t.label}: nu = {t.poisson:g} is outside LIGGGHTS' limit "
+                              "0 <= poissonsRatio <= 0.5")
+    if law.damping_law == "standard":
+        e_engine = float(law.restitution)
     else:
-        kn = float(law.normal_stiffness_N_m)
-        masses = [(t.mass_kg, t.fixed) if t.role == "sphere" else (None, False) for t in types]
-        rows = []
-        for mi, fi in masses:
-            row = []
-            for mj, fj in masses:
-                if mi is None and mj is None:  # wall-wall: never in contact
-                    row.append(0.0)
-                    continue
-                if mi is None:
-                    meff = _effective_mass(mj, fj, None, False)
-                else:
-                    meff = _effective_mass(mi, fi, mj, fj)
-                row.append(2.0 * zeta * math.sqrt(kn / meff))
-            rows.append(tuple(row))
-        gamman = tuple(rows)
-    return Plan(tuple(types), tuple(sphere_types), tuple(walls), zeta, e_engine, kn, gamman)
+        e_engine = damping.engine_restitution(zeta)
+    if e_engine is None:
+        raise Unsupported(f"restitution {law.restitution!r} with damping_law="
+                          f"{law.damping_law} needs an overdamped contact (zeta = "
+                          f"{zeta:.6g} >= 1), which no coefficientRestitution expresses")
+    if not MIN_RESTITUTION < e_engine <= 1.0:
+        clamped_min = damping.clamped_restitution(
+            damping.zeta_standard(math.nextafter(MIN_RESTITUTION, 1.0)))
+        raise Unsupported(
+            f"restitution {law.restitution!r} ({law.damping_law}) needs "
+            f"coefficientRestitution = {e_engine:.6g}, but LIGGGHTS requires "
+            f"{MIN_RESTITUTION} < coefficientRestitution <= 1 (with a clamped force it "
+            f"cannot express a restitution below {clamped_min:.4f})")
+    return e_engine
+
+
+def _effective_mass(m_i: float, fixed_i: bool, m_j: float | None, fixed_j: bool) -> float:
+    """LIGGGHTS' meff: m_i for a wall (m_j None), the moving partner's mass for a frozen one."""
+    if m_j is None:
+        return m_i
+    if fixed_i and not fixed_j:
+        return m_j
+    if fixed_j and not fixed_i:
+        return m_i
+    return m_i * m_j / (m_i + m_j)
+
+
+def _hooke_gamman(types: list[AtomType], kn: float, zeta: float) -> Matrix:
+    """gamman = 2 zeta sqrt(k_n / m*) per type pair (0 for wall-wall, never in contact)."""
+    masses = [(t.mass_kg, t.fixed) if t.role == "sphere" else (None, False) for t in types]
+    rows = []
+    for mi, fi in masses:
+        row = []
+        for mj, fj in masses:
+            if mi is None and mj is None:
+                row.append(0.0)
+                continue
+            meff = _effective_mass(mj, fj, None, False) if mi is None else \
+                _effective_mass(mi, fi, mj, fj)
+            row.append(2.0 * zeta * math.sqrt(kn / meff))
+        rows.append(tuple(row))
+    return tuple(rows)
+
+
+def _atoms(scenario: Scenario, sphere_types: list[int]) -> tuple[Atom, ...]:
+    zero = (0.0, 0.0, 0.0)
+    return tuple(Atom(k + 1, sphere_types[k], 2.0 * s.radius_m, float(s.density_kg_m3),
+                      tuple(float(c) for c in s.position_m),
+                      zero if s.fixed else tuple(float(c) for c in s.velocity_m_s),
+                      zero if s.fixed else tuple(float(c) for c in s.angular_velocity_rad_s))
+                 for k, s in enumerate(scenario.spheres))
+
+
+def _loads(scenario: Scenario) -> tuple[LoadPlan, ...]:
+    atom_of = {s.id: k + 1 for k, s in enumerate(scenario.spheres)}
+    out = []
+    for ld in scenario.loads:
+        first, hinges = hinge_terms(ld.times_s, ld.forces_N)
+        out.append(LoadPlan(int(ld.sphere_id), atom_of[ld.sphere_id],
+                            tuple(float(c) for c in ld.direction), float(first),
+                            tuple((float(change), float(t_k)) for change, t_k in hinges)))
+    return tuple(out)
+
+
+def _gravity(scenario: Scenario) -> tuple[float, Vector] | None:
+    g = np.asarray(scenario.gravity_m_s2, dtype=float)
+    g_mag = float(np.linalg.norm(g))
+    if g_mag == 0.0:
+        return None
+    return g_mag, tuple(float(c) / g_mag for c in g)
+
+
+def _box(scenario: Scenario) -> tuple[tuple[float, float], ...]:
+    """The spheres' bounding box grown by a largest diameter (boundary m m m shrink-wraps)."""
+    pos = np.array([s.position_m for s in scenario.spheres], dtype=float)
+    margin = 2.0 * max(s.radius_m for s in scenario.spheres)
+    return tuple((float(pos[:, k].min() - margin), float(pos[:, k].max() + margin))
+                 for k in range(3))
+
+
+def _native(p: LiggghtsPlan) -> dict[str, float | str]:
+    """What LIGGGHTS is given or computes from it, for the first sphere against a sphere like
+    itself and against the first wall (``native_parameters``)."""
+    scenario = p.scenario
+    out: dict[str, float | str] = {
+        "normal_model": p.model,
+        "tangential_model": "history",
+        "rolling_model": "epsd2" if p.rolling_friction > 0 else "off",
+        "limitForce": on_off(p.limit_force),
+        "tangential_damping": on_off(p.tangential_damping),
+        "coefficientFriction": p.friction,
+        "coefficientRollingFriction": p.rolling_friction,
+        "damping_ratio_zeta": float(p.zeta),
+        "dt": p.dt_s,
+        "n_steps": float(p.n_steps),
+        "n_atom_types": float(len(p.types)),
+    }
+    for t in p.types:
+        out[f"youngsModulus_type{t.index}"] = t.youngs_Pa
+        out[f"poissonsRatio_type{t.index}"] = t.poisson
+    first_sphere = p.types[p.sphere_types[0] - 1]
+    out["youngsModulus_sphere"] = first_sphere.youngs_Pa
+    out["poissonsRatio_sphere"] = first_sphere.poisson
+    wall_type = p.types[p.walls[0].type - 1] if p.walls else None
+    if wall_type is not None:
+        out["youngsModulus_wall"] = wall_type.youngs_Pa
+        out["poissonsRatio_wall"] = wall_type.poisson
+        if scenario.material(scenario.walls[0].material).rigid:
+            out["rigid_wall_factor"] = RIGID_WALL_FACTOR
+    s0 = scenario.spheres[0]
+    if p.hertz:
+        e = p.e_engine
+        out["coefficientRestitution"] = e
+        out["betaeff"] = -float(zeta_from_restitution(e)) if e < 1.0 else 0.0
+        pairs = [("sphere_sphere", first_sphere, s0.radius_m / 2.0)]
+        if wall_type is not None:
+            pairs.append(("sphere_wall", wall_type, s0.radius_m))
+        for label, other, r_eff in pairs:
+            yeff, geff = contact_moduli(first_sphere.youngs_Pa, first_sphere.poisson,
+                                        other.youngs_Pa, other.poisson)
+            out[f"Yeff_{label}"] = yeff
+            out[f"Geff_{label}"] = geff
+            out[f"reff_{label}"] = r_eff
+            out[f"kn_coefficient_{label}"] = hertz_force(yeff, r_eff, 1.0)
+    else:
+        out["kn"] = p.kn
+        out["kt"] = p.kn
+        i = p.sphere_types[0] - 1
+        out["gamman_sphere_sphere"] = p.gamman[i][i]
+        out["gammat_sphere_sphere"] = p.gammat[i][i]
+        if wall_type is not None:
+            w = wall_type.index - 1
+            out["gamman_sphere_wall"] = p.gamman[i][w]
+            out["gammat_sphere_wall"] = p.gammat[i][w]
+            out["cn_sphere_wall"] = p.gamman[i][w] * s0.mass_kg
+    return out
 
 
 # --- templates -------------------------------------------------------------------------------
@@ -298,30 +452,82 @@ def _environment() -> jinja2.Environment:
     return template_environment("liggghts")
 
 
-def template_text() -> dict[str, str]:
-    """The template sources (part of a run's identity)."""
-    folder = template_folder("liggghts")
-    return {p.name: p.read_text() for p in sorted(folder.iterdir(), key=lambda p: p.name)
-            if p.name.endswith(".j2")}
-
-
 def _matrix(n: int, value: float) -> list[list[str]]:
     return [[num(value)] * n for _ in range(n)]
 
 
-def _load_expression(load) -> str:
-    """Load.magnitude_N as a LIGGGHTS equal-style formula of v_t (hinge functions)."""
-    times, forces = load.times_s, load.forces_N
-    terms = [f"({num(forces[0])})"]
-    prev_slope = 0.0
-    for k in range(1, len(times)):
-        slope = (forces[k] - forces[k - 1]) / (times[k] - times[k - 1])
-        ds = slope - prev_slope
-        if ds != 0.0:
-            t0 = num(times[k - 1])
-            terms.append(f"({num(ds)})*(v_t>({t0}))*(v_t-({t0}))")
-        prev_slope = slope
-    return "+".join(terms)
+def _rows(matrix: Matrix) -> list[list[str]]:
+    return [[num(v) for v in row] for row in matrix]
+
+
+def _load_expression(load: LoadPlan) -> str:
+    """The load magnitude as a LIGGGHTS equal-style formula of v_t: F_0 + Σ Δs_k [t > t_k]
+    (t − t_k)."""
+    ramps = [f"({num(change)})*(v_t>({num(t_k)}))*(v_t-({num(t_k)}))"
+             for change, t_k in load.hinges]
+    return "+".join([f"({num(load.first_N)})", *ramps])
+
+
+def _context(p: LiggghtsPlan) -> dict[str, object]:
+    """The template values: the plan's numbers formatted (``num``), words from closed sets."""
+    n_types = len(p.types)
+    materials: dict[str, object] = {
+        "friction": _matrix(n_types, p.friction),
+        "rolling": _matrix(n_types, p.rolling_friction),
+    }
+    if p.hertz:
+        materials["youngs"] = [num(t.youngs_Pa) for t in p.types]
+        materials["poisson"] = [num(t.poisson) for t in p.types]
+        materials["restitution"] = _matrix(n_types, p.e_engine)
+    else:
+        materials["kn"] = _matrix(n_types, p.kn)
+        materials["kt"] = _matrix(n_types, p.kn)
+        materials["gamman"] = _rows(p.gamman)
+        materials["gammat"] = _rows(p.gammat)
+    contact = {
+        "law": "hertz" if p.hertz else "hooke",
+        "model": p.model,
+        "rolling": p.rolling_friction > 0.0,
+        "tangential_damping": on_off(p.tangential_damping),
+        "limit_force": p.limit_force,
+    }
+    gravity = None
+    if p.gravity is not None:
+        magnitude, direction = p.gravity
+        gravity = {"magnitude": num(magnitude), "direction": [num(c) for c in direction]}
+    loads = [{"sphere_id": ld.sphere_id, "atom_id": ld.atom_id,
+              "direction": [num(c) for c in ld.direction], "expression": _load_expression(ld)}
+             for ld in p.loads]
+    spheres = [{"atom_id": a.atom_id, "type": a.type, "diameter": num(a.diameter_m),
+                "density": num(a.density_kg_m3), "position": [num(c) for c in a.position_m],
+                "velocity": [num(c) for c in a.velocity_m_s],
+                "omega": [num(c) for c in a.omega_rad_s]} for a in p.atoms]
+    return {
+        "scenario_hash": hashlib.sha256(p.scenario.canonical_json().encode()).hexdigest()[:16],
+        "data_file": DATA_FILE,
+        "skin": num(p.skin_m),
+        "dt": num(p.dt_s),
+        "types": [{"index": t.index, "label": t.label} for t in p.types],
+        "n_types": n_types,
+        "materials": materials,
+        "contact": contact,
+        "walls": [{"id": w.id, "type": w.type, "plane": w.plane, "coord": num(w.coord),
+                   "side": w.side} for w in p.walls],
+        "gravity": gravity,
+        "loads": loads,
+        "fixed_ids": list(p.fixed_atoms),
+        "mobile_ids": list(p.mobile_atoms),
+        "thermo_every": p.thermo_every,
+        "output_every": p.output_every,
+        "dump_file": DUMP_FILE,
+        "dump_columns": " ".join(DUMP_COLUMNS),
+        # 17 significant digits: every double read back exactly
+        "dump_format": " ".join(["%d"] + ["%.17g"] * (len(DUMP_COLUMNS) - 1)),
+        "n_steps": p.n_steps,
+        "final_dump": FINAL_DUMP_FILE if p.final_dump else "",
+        "spheres": spheres,
+        "box": [[num(lo), num(hi)] for lo, hi in p.box_m],
+    }
 
 
 @functools.lru_cache(maxsize=8)
@@ -348,12 +554,15 @@ class LiggghtsEngine(Engine):
     #: measured here: start-up 0.5 s, 19 µs per step of a sphere pair, 3e6 particle-steps/s
     #: in a settled bed
     speed = (0.5, 1.9e-5, 3e6)
+    style = ("tab:blue", "--")
+    mpi = True
+    # no ``models``: LIGGGHTS-PUBLIC runs no breakable bonds (plan refuses them)
 
     # --- detection ---------------------------------------------------------------------------
     def _detect_version(self, exe: str) -> str:
         # in a scratch directory: LIGGGHTS writes log.liggghts into its working directory
         with tempfile.TemporaryDirectory(prefix="workbench-probe-") as scratch:
-            out = probe([exe, "-h", "-log", "none"], cwd=scratch, env=self.environment(),
+            out = probe([exe, "-h", "-log", "none"], cwd=scratch, env=dict(self.launch().env),
                         timeout_s=self.probe_timeout_s)
         text = out.stdout + out.stderr
         m = VERSION_RE.search(text)
@@ -370,112 +579,66 @@ class LiggghtsEngine(Engine):
         return files
 
     def capabilities(self) -> list[str]:
-        return ["hertz", "hooke", "tangential-history", "tangential-damping-switch",
-                "rolling-epsd2", "limit-force", "walls-primitive", "wall-material",
-                "gravity", "loads", "fixed-spheres", "no-bonds", "no-local-damping",
-                "no-capillary", "no-mesh-walls"]
+        return super().capabilities() + [
+            "hertz", "hooke", "tangential-history", "tangential-damping-switch",
+            "rolling-epsd2", "limit-force", "walls-primitive", "wall-material", "gravity",
+            "loads", "fixed-spheres", "no-bonds", "no-local-damping", "no-capillary",
+            "no-mesh-walls"]
 
-    # --- support -----------------------------------------------------------------------------
-    def supports(self, scenario: Scenario) -> Support:
-        try:
-            plan(scenario)
-        except Unsupported as exc:
-            return Support(False, str(exc))
-        return Support(True)
-
-    # --- render (pure) -----------------------------------------------------------------------
-    def render(self, scenario: Scenario) -> InputBundle:
-        p = plan(scenario)
+    # --- plan and render (pure) ----------------------------------------------------------------
+    def plan(self, scenario: Scenario) -> LiggghtsPlan:
+        """Map the scenario onto atom types and LIGGGHTS parameters, or raise Unsupported."""
+        _refuse_models(scenario)
         law = scenario.contact
-        n_types = len(p.types)
         hertz = law.normal_model == "hertz"
-        materials: dict[str, object] = {
-            "friction": _matrix(n_types, law.friction),
-            "rolling": _matrix(n_types, law.rolling_friction),
-        }
+        zeta = float(damping.damping_ratio(law.restitution, law.damping_law))
+        types, sphere_types = _sphere_types(scenario, hertz)
+        walls = _walls(scenario, types)
+        if len(types) > MAX_TYPES:
+            raise Unsupported(f"the scenario needs {len(types)} LIGGGHTS atom types (Hooke "
+                              "damping is per type pair, so one type per sphere mass class); "
+                              f"at most {MAX_TYPES} are supported")
+        e_engine = kn = gamman = gammat = None
         if hertz:
-            materials["youngs"] = [num(t.youngs_Pa) for t in p.types]
-            materials["poisson"] = [num(t.poisson) for t in p.types]
-            materials["restitution"] = _matrix(n_types, p.e_engine)
+            e_engine = _hertz_restitution(scenario, types, zeta)
         else:
-            materials["kn"] = _matrix(n_types, p.kn)
-            materials["kt"] = _matrix(n_types, p.kn)
-            materials["gamman"] = [[num(v) for v in row] for row in p.gamman]
-            materials["gammat"] = ([[num(v) for v in row] for row in p.gamman]
-                                   if law.tangential_damping else _matrix(n_types, 0.0))
-        contact = {
-            "law": law.normal_model,
-            "model": "hertz" if hertz else "hooke/stiffness",
-            "rolling": law.rolling_friction > 0.0,
-            "tangential_damping": on_off(law.tangential_damping),
-            "limit_force": not law.tension_at_separation,
-        }
-        g = np.asarray(scenario.gravity_m_s2, dtype=float)
-        g_mag = float(np.linalg.norm(g))
-        gravity = ({"magnitude": num(g_mag), "direction": [num(float(c) / g_mag) for c in g]}
-                   if g_mag > 0.0 else None)
-        atom_of = {s.id: k + 1 for k, s in enumerate(scenario.spheres)}
-        loads = [{"sphere_id": int(ld.sphere_id), "atom_id": atom_of[ld.sphere_id],
-                  "direction": [num(c) for c in ld.direction],
-                  "expression": _load_expression(ld)} for ld in scenario.loads]
-        spheres = []
-        for k, s in enumerate(scenario.spheres):
-            vel = (0.0, 0.0, 0.0) if s.fixed else s.velocity_m_s
-            omega = (0.0, 0.0, 0.0) if s.fixed else s.angular_velocity_rad_s
-            spheres.append({"atom_id": k + 1, "type": p.sphere_types[k],
-                            "diameter": num(2.0 * s.radius_m), "density": num(s.density_kg_m3),
-                            "position": [num(c) for c in s.position_m],
-                            "velocity": [num(c) for c in vel],
-                            "omega": [num(c) for c in omega]})
-        pos = np.array([s.position_m for s in scenario.spheres], dtype=float)
-        r_max = max(s.radius_m for s in scenario.spheres)
-        r_min = min(s.radius_m for s in scenario.spheres)
-        margin = 2.0 * r_max
-        box = [[num(float(pos[:, k].min() - margin)), num(float(pos[:, k].max() + margin))]
-               for k in range(3)]
+            kn = float(law.normal_stiffness_N_m)
+            gamman = _hooke_gamman(types, kn, zeta)
+            gammat = gamman if law.tangential_damping else tuple(
+                (0.0,) * len(types) for _ in types)
         n_steps = scenario.n_steps
-        every = int(scenario.output_every)
-        context = {
-            "scenario_hash": hashlib.sha256(scenario.canonical_json().encode()).hexdigest()[:16],
-            "data_file": DATA_FILE,
-            "skin": num(0.5 * r_min),
-            "dt": num(scenario.dt_s),
-            "types": [{"index": t.index, "label": t.label} for t in p.types],
-            "n_types": n_types,
-            "materials": materials,
-            "contact": contact,
-            "walls": [{"id": w.id, "type": w.type, "plane": w.plane, "coord": num(w.coord),
-                       "side": w.side} for w in p.walls],
-            "gravity": gravity,
-            "loads": loads,
-            "fixed_ids": [atom_of[s.id] for s in scenario.spheres if s.fixed],
-            "mobile_ids": [atom_of[s.id] for s in scenario.spheres if not s.fixed],
-            "thermo_every": max(1, n_steps // 20),
-            "output_every": every,
-            "dump_file": DUMP_FILE,
-            "dump_columns": " ".join(DUMP_COLUMNS),
-            # 17 significant digits: every double read back exactly
-            "dump_format": " ".join(["%d"] + ["%.17g"] * (len(DUMP_COLUMNS) - 1)),
-            "n_steps": n_steps,
-            "final_dump": FINAL_DUMP_FILE if n_steps % every else "",
-            "spheres": spheres,
-            "box": box,
-        }
+        p = LiggghtsPlan(
+            scenario=scenario, native={}, model="hertz" if hertz else "hooke/stiffness",
+            types=tuple(types), sphere_types=tuple(sphere_types),
+            atoms=_atoms(scenario, sphere_types), walls=tuple(walls), zeta=zeta,
+            friction=float(law.friction), rolling_friction=float(law.rolling_friction),
+            tangential_damping=bool(law.tangential_damping),
+            limit_force=not law.tension_at_separation, e_engine=e_engine, kn=kn,
+            gamman=gamman, gammat=gammat, gravity=_gravity(scenario), loads=_loads(scenario),
+            box_m=_box(scenario), skin_m=0.5 * min(s.radius_m for s in scenario.spheres),
+            dt_s=float(scenario.dt_s), n_steps=n_steps,
+            output_every=int(scenario.output_every), thermo_every=max(1, n_steps // 20))
+        return dataclasses.replace(p, native=_native(p))
+
+    def render_plan(self, plan: LiggghtsPlan) -> InputBundle:
+        context = _context(plan)
         env = _environment()
         files = {
             ENTRY_FILE: env.get_template("in.liggghts.j2").render(context),
             DATA_FILE: env.get_template("spheres.data.j2").render(context),
         }
-        files.update(scenario_file(scenario))
+        files.update(scenario_file(plan.scenario))
         return InputBundle(engine=self.name, files=files, entry=ENTRY_FILE)
 
+    # --- run -----------------------------------------------------------------------------------
     @staticmethod
     def mpi_launcher(n_ranks: int) -> list[str]:
         """A launcher prefix for ``n_ranks`` MPI ranks: Open MPI's own ``mpirun`` (LIGGGHTS is
         linked against Open MPI; another ``mpirun`` on PATH, e.g. mpich's in a venv, would
         start independent single-rank copies). As root Open MPI refuses to start unless told
         it may (``--allow-run-as-root``, the same as OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM)=1);
-        more ranks than cores need ``--oversubscribe``."""
+        more ranks than cores need ``--oversubscribe``
+        (docs/engines.md#liggghts-version-and-installation)."""
         exe = next((found for name in ("mpirun.openmpi", "orterun", "mpirun")
                     if (found := shutil.which(name))), "mpirun")
         argv = [exe]
@@ -491,7 +654,6 @@ class LiggghtsEngine(Engine):
         return [exe, "-in", str(workdir / bundle.entry), "-log", str(workdir / LOG_FILE),
                 "-echo", "none", "-nocite"]
 
-    # --- sanity ------------------------------------------------------------------------------
     def check_output(self, record: RunRecord) -> None:
         marker = self.find_marker(record.workdir, self.error_markers)
         evidence = self.evidence(record)
@@ -512,8 +674,9 @@ class LiggghtsEngine(Engine):
         if not (record.workdir / DUMP_FILE).exists():
             raise ParseError(f"LIGGGHTS wrote no {DUMP_FILE}", **evidence)
 
-    # --- read --------------------------------------------------------------------------------
+    # --- read ----------------------------------------------------------------------------------
     def read(self, workdir: Path) -> Trajectory:
+        """The dump files as the standard tables (the runner's sanity stage follows)."""
         workdir = Path(workdir)
         scenario = self.scenario_of(workdir)
         evidence = dict(engine=self.name, run_dir=workdir, stderr_tail=output_tail(workdir))
@@ -541,82 +704,11 @@ class LiggghtsEngine(Engine):
         for col, out in PARTICLE_FROM_DUMP.items():
             particles[out] = table[col].to_numpy(dtype=float)
         particles = particles.sort_values(["t_s", "id"], kind="stable").reset_index(drop=True)
-        traj = Trajectory(particles=particles, energy=mechanical_energy(particles, scenario))
-        return self.check_trajectory(traj, workdir, scenario)
+        return Trajectory(particles=particles, energy=mechanical_energy(particles, scenario))
 
-    @staticmethod
-    def loop_time_s(workdir: Path) -> float | None:
-        """LIGGGHTS' own timer of the stepping ("Loop time of X on P procs for N steps"), for
-        benchmarks: start-up, input and output set-up excluded. None when absent."""
-        path = Path(workdir) / LOG_FILE
-        if not path.exists():
-            return None
-        found = re.findall(r"^Loop time of (\S+) on \d+ procs", path.read_text(errors="replace"),
-                           re.MULTILINE)
-        return sum(float(x) for x in found) if found else None
-
-    # --- native parameters -------------------------------------------------------------------
-    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
-        p = plan(scenario)
-        law = scenario.contact
-        hertz = law.normal_model == "hertz"
-        out: dict[str, float | str] = {
-            "normal_model": "hertz" if hertz else "hooke/stiffness",
-            "tangential_model": "history",
-            "rolling_model": "epsd2" if law.rolling_friction > 0 else "off",
-            "limitForce": on_off(not law.tension_at_separation),
-            "tangential_damping": on_off(law.tangential_damping),
-            "coefficientFriction": float(law.friction),
-            "coefficientRollingFriction": float(law.rolling_friction),
-            "damping_ratio_zeta": float(p.zeta),
-            "dt": float(scenario.dt_s),
-            "n_steps": float(scenario.n_steps),
-            "n_atom_types": float(len(p.types)),
-        }
-        for t in p.types:
-            out[f"youngsModulus_type{t.index}"] = float(t.youngs_Pa)
-            out[f"poissonsRatio_type{t.index}"] = float(t.poisson)
-        first_sphere = p.types[p.sphere_types[0] - 1]
-        out["youngsModulus_sphere"] = float(first_sphere.youngs_Pa)
-        out["poissonsRatio_sphere"] = float(first_sphere.poisson)
-        wall_type = p.types[p.walls[0].type - 1] if p.walls else None
-        if wall_type is not None:
-            out["youngsModulus_wall"] = float(wall_type.youngs_Pa)
-            out["poissonsRatio_wall"] = float(wall_type.poisson)
-            if scenario.material(scenario.walls[0].material).rigid:
-                out["rigid_wall_factor"] = RIGID_WALL_FACTOR
-        s0 = scenario.spheres[0]
-        if hertz:
-            out["coefficientRestitution"] = float(p.e_engine)
-            e = p.e_engine
-            out["betaeff"] = (math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi ** 2)
-                              if e < 1.0 else 0.0)
-            pairs = [("sphere_sphere", first_sphere, s0.radius_m / 2.0)]
-            if wall_type is not None:
-                pairs.append(("sphere_wall", wall_type, s0.radius_m))
-            for label, other, r_eff in pairs:
-                yeff = 1.0 / ((1 - first_sphere.poisson ** 2) / first_sphere.youngs_Pa
-                              + (1 - other.poisson ** 2) / other.youngs_Pa)
-                geff = 1.0 / (2 * (2 - first_sphere.poisson) * (1 + first_sphere.poisson)
-                              / first_sphere.youngs_Pa
-                              + 2 * (2 - other.poisson) * (1 + other.poisson) / other.youngs_Pa)
-                out[f"Yeff_{label}"] = yeff
-                out[f"Geff_{label}"] = geff
-                out[f"reff_{label}"] = r_eff
-                out[f"kn_coefficient_{label}"] = 4.0 / 3.0 * yeff * math.sqrt(r_eff)
-        else:
-            out["kn"] = float(p.kn)
-            out["kt"] = float(p.kn)
-            i = p.sphere_types[0] - 1
-            out["gamman_sphere_sphere"] = float(p.gamman[i][i])
-            out["gammat_sphere_sphere"] = float(p.gamman[i][i]) if law.tangential_damping else 0.0
-            if wall_type is not None:
-                w = wall_type.index - 1
-                out["gamman_sphere_wall"] = float(p.gamman[i][w])
-                out["gammat_sphere_wall"] = (float(p.gamman[i][w]) if law.tangential_damping
-                                             else 0.0)
-                out["cn_sphere_wall"] = float(p.gamman[i][w]) * s0.mass_kg
-        return out
+    def stepping_time(self, workdir: Path) -> tuple[float | None, str]:
+        """LIGGGHTS' own timer of the stepping (Loop time minus output time in its log)."""
+        return stepping_time_from_log(Path(workdir) / LOG_FILE)
 
 
 # --- parsing ---------------------------------------------------------------------------------
@@ -671,5 +763,4 @@ def parse_dump(path: Path, evidence: dict) -> pd.DataFrame:
 
 ENGINE_CLASS = LiggghtsEngine
 
-__all__ = ["ENGINE_CLASS", "LiggghtsEngine", "Unsupported", "num", "parse_dump", "plan",
-           "template_text"]
+__all__ = ["ENGINE_CLASS", "LiggghtsEngine", "LiggghtsPlan", "Unsupported", "num", "parse_dump"]

@@ -1,6 +1,10 @@
 """The ``own`` engine: this project's numpy solver (own_solver/), run as a subprocess like the
 others (``python -m own_solver MODEL.json OUTDIR``), so timeouts, process groups and the run
 directory work the same way and ``comparisons`` never special-cases it.
+
+``plan`` translates the scenario into own_solver's model (``workbench.scenario.to_model``) and
+reports the contact constants own_solver derives from it through its own law modules
+(docs/engines.md#own-solver); ``render_plan`` writes that model as ``model.json``.
 """
 
 from __future__ import annotations
@@ -9,11 +13,14 @@ import json
 import math
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import own_solver as dem
 from own_solver import io as own_io
-from own_solver.materials import contact_moduli
+from own_solver.materials import contact_moduli, effective_mass, effective_radius
+from own_solver.normal import normal_dashpot_coefficient, normal_spring
+from own_solver.tangential import mindlin_stiffness
 
 from .. import __version__
 from ..damping import damping_ratio
@@ -21,21 +28,89 @@ from ..digest import tree_digest
 from ..errors import ParseError, UnstableRun
 from ..scenario import Scenario, to_model
 from ..trajectory import Trajectory
-from .base import Availability, Engine, InputBundle, RunRecord, Support, scenario_file
+from .base import Availability, Engine, InputBundle, ModelChoice, Plan, scenario_file
+from .process import RunRecord
 
 MODEL_FILE = "model.json"
+STATUS_FILE = "status.json"
+
+
+@dataclass(frozen=True)
+class OwnPlan(Plan):
+    """own_solver's model of the scenario (written as ``model.json`` by render)."""
+
+    model: dem.Model
+
+
+def _native(scenario: Scenario) -> dict[str, float | str]:
+    law = scenario.contact
+    out: dict[str, float | str] = {
+        "normal_model": law.normal_model,
+        "restitution": law.restitution,
+        "damping_law": law.damping_law,
+        "damping_ratio_zeta": damping_ratio(law.restitution, law.damping_law),
+        "tension_at_separation": str(law.tension_at_separation).lower(),
+        "friction": law.friction,
+        "rolling_friction": law.rolling_friction,
+        "dt_s": scenario.dt_s,
+        "local_damping": scenario.local_damping,
+    }
+    for m in scenario.materials:
+        out[f"youngs_modulus_Pa[{m.name}]"] = (
+            "inf" if math.isinf(m.youngs_modulus_Pa) else m.youngs_modulus_Pa)
+        out[f"poisson_ratio[{m.name}]"] = m.poisson_ratio
+    out.update(_contact_constants(scenario))
+    return out
+
+
+def _contact_constants(scenario: Scenario) -> dict[str, float]:
+    """E*, G*, R*, m*, the normal stiffness and the dashpot own_solver uses for the first
+    sphere against the first wall and against a sphere like itself, at the case's expected
+    overlap (own_solver.normal and own_solver.tangential: the Hertz tangent stiffness S_n and
+    Mindlin k_t, or the Hooke k_n; docs/theory.md#normal-contact)."""
+    law = scenario.contact
+    zeta = damping_ratio(law.restitution, law.damping_law)
+    s = scenario.spheres[0]
+    mat = scenario.material(s.material)
+    overlap = scenario.max_overlap_m or 0.01 * s.radius_m
+    partners = [("sphere_wall", scenario.material(w.material), math.inf, math.inf)
+                for w in scenario.walls[:1]]
+    partners.append(("sphere_sphere", mat, s.radius_m, s.mass_kg))
+    out: dict[str, float] = {"expected_overlap_m": overlap}
+    hooke = law.normal_model == "hooke"
+    for label, other, radius, mass in partners:
+        e_star, g_star = contact_moduli(mat.youngs_modulus_Pa, mat.poisson_ratio,
+                                        other.youngs_modulus_Pa, other.poisson_ratio)
+        r_star = float(effective_radius(1.0 / s.radius_m, 1.0 / radius))
+        m_star = float(effective_mass(1.0 / s.mass_kg, 1.0 / mass, 0.0, 0.0))
+        out.update({f"E_star_Pa[{label}]": e_star, f"G_star_Pa[{label}]": g_star,
+                    f"R_star_m[{label}]": r_star, f"m_star_kg[{label}]": m_star})
+        _, _, stiffness = normal_spring(hooke, law.normal_stiffness_N_m, e_star, r_star,
+                                        overlap)
+        out[f"{'k_n' if hooke else 'S_n'}_N_m[{label}]"] = float(stiffness)
+        out[f"c_n_N_s_m[{label}]"] = float(
+            normal_dashpot_coefficient(hooke, zeta, stiffness, m_star))
+        if not hooke:
+            out[f"k_t_N_m[{label}]"] = float(mindlin_stiffness(g_star, r_star, overlap))
+    return out
 
 
 class OwnEngine(Engine):
     name = "own"
     install_hint = "own_solver ships with the workbench"
+    style = ("black", "-")
+    models = {"bond_failure": ModelChoice(
+        "potyondy_cundall",
+        "own_solver's parallel bond breaks when σ = F_n/A + |M_b| R̄/I ≥ σ_c or "
+        "τ = |F_s|/A + |M_t| R̄/J ≥ τ_c (Potyondy & Cundall 2004)")}
 
     def estimated_run_s(self, scenario: Scenario) -> float:
-        """Measured here: start-up about 1.5 s; the compiled loop (no bonds, no liquid bridges)
-        about 2 µs a step plus 3e6 particle-steps/s, the numpy reference about 0.4 ms a step
-        plus 3e6 particle-steps/s."""
-        compiled = not scenario.bonds and scenario.capillary is None
-        per_step = 2e-6 if compiled else 4e-4
+        """Measured here: start-up about 1.5 s; the compiled loop (everything but liquid
+        bridges) about 2 µs a step plus 0.4 µs a bond plus 3e6 particle-steps/s (a 10-sphere
+        cantilever: 5.7 µs a step), the numpy reference about 0.4 ms a step plus 3e6
+        particle-steps/s."""
+        compiled = scenario.capillary is None
+        per_step = 2e-6 + 4e-7 * len(scenario.bonds) if compiled else 4e-4
         return 1.5 + scenario.n_steps * (per_step + len(scenario.spheres) / 3e6)
 
     def executable(self) -> str:
@@ -59,18 +134,22 @@ class OwnEngine(Engine):
         return out
 
     def capabilities(self) -> list[str]:
-        return ["hertz", "hooke", "tension-or-clamp", "mindlin-tangential", "rolling-epsd",
-                "parallel-bonds", "capillary-willett", "local-damping", "any-wall-orientation",
-                "energy-ledger"]
+        return super().capabilities() + [
+            "hertz", "hooke", "tension-or-clamp", "mindlin-tangential", "rolling-epsd",
+            "parallel-bonds", "capillary-willett", "local-damping", "any-wall-orientation",
+            "energy-ledger"]
 
-    def supports(self, scenario: Scenario) -> Support:
-        return Support(True)
+    # --- plan and render (pure) ----------------------------------------------------------------
+    def plan(self, scenario: Scenario) -> OwnPlan:
+        """own_solver runs every scenario the workbench can state: nothing is refused."""
+        return OwnPlan(scenario=scenario, native=_native(scenario), model=to_model(scenario))
 
-    def render(self, scenario: Scenario) -> InputBundle:
-        files = {MODEL_FILE: own_io.model_to_json(to_model(scenario))}
-        files.update(scenario_file(scenario))
+    def render_plan(self, plan: OwnPlan) -> InputBundle:
+        files = {MODEL_FILE: own_io.model_to_json(plan.model)}
+        files.update(scenario_file(plan.scenario))
         return InputBundle(self.name, files, MODEL_FILE)
 
+    # --- run -------------------------------------------------------------------------------
     def command(self, bundle: InputBundle, workdir: Path) -> list[str]:
         scenario = Scenario.from_json(bundle.files["scenario.json"])
         argv = [self.profile.executable or sys.executable, "-m", "own_solver", MODEL_FILE, ".",
@@ -86,7 +165,7 @@ class OwnEngine(Engine):
 
     def check_output(self, record: RunRecord) -> None:
         """own_solver exits 3 after detecting a blow-up (status.json says why)."""
-        status_file = record.workdir / "status.json"
+        status_file = record.workdir / STATUS_FILE
         if record.returncode == 3 and status_file.exists():
             status = json.loads(status_file.read_text())
             if status.get("status") == "unstable":
@@ -94,69 +173,23 @@ class OwnEngine(Engine):
                                   **self.evidence(record))
         super().check_output(record)
 
+    # --- read ------------------------------------------------------------------------------
     def read(self, workdir: Path) -> Trajectory:
         workdir = Path(workdir)
-        scenario = self.scenario_of(workdir)
         if not (workdir / "particles.parquet").exists():
             raise ParseError("own_solver wrote no particles.parquet", engine=self.name,
                              run_dir=workdir)
-        traj = Trajectory.load(workdir)
-        return self.check_trajectory(traj, workdir, scenario)
+        return Trajectory.load(workdir)
 
-    def native_parameters(self, scenario: Scenario) -> dict[str, float | str]:
-        law = scenario.contact
-        out: dict[str, float | str] = {
-            "normal_model": law.normal_model,
-            "restitution": law.restitution,
-            "damping_law": law.damping_law,
-            "damping_ratio_zeta": damping_ratio(law.restitution, law.damping_law),
-            "tension_at_separation": str(law.tension_at_separation).lower(),
-            "friction": law.friction,
-            "rolling_friction": law.rolling_friction,
-            "dt_s": scenario.dt_s,
-            "local_damping": scenario.local_damping,
-        }
-        for m in scenario.materials:
-            out[f"youngs_modulus_Pa[{m.name}]"] = (
-                "inf" if math.isinf(m.youngs_modulus_Pa) else m.youngs_modulus_Pa)
-            out[f"poisson_ratio[{m.name}]"] = m.poisson_ratio
-        out.update(self._contact_constants(scenario))
-        return out
-
-    @staticmethod
-    def _contact_constants(scenario: Scenario) -> dict[str, float]:
-        """E*, G*, R*, m*, the normal stiffness and the dashpot own_solver uses for the first
-        sphere against the first wall and against a sphere like itself, at the case's expected
-        overlap (Hertz: tangent stiffness S_n = 2 E* sqrt(R* delta), c_n = 2 sqrt(5/6) zeta
-        sqrt(m* S_n); Hooke: c_n = 2 zeta sqrt(m* k_n))."""
-        law = scenario.contact
-        zeta = damping_ratio(law.restitution, law.damping_law)
-        s = scenario.spheres[0]
-        mat = scenario.material(s.material)
-        overlap = scenario.max_overlap_m or 0.01 * s.radius_m
-        partners = [("sphere_wall", scenario.material(w.material), math.inf, math.inf)
-                    for w in scenario.walls[:1]]
-        partners.append(("sphere_sphere", mat, s.radius_m, s.mass_kg))
-        out: dict[str, float] = {"expected_overlap_m": overlap}
-        for label, other, radius, mass in partners:
-            e_star, g_star = contact_moduli(mat.youngs_modulus_Pa, mat.poisson_ratio,
-                                            other.youngs_modulus_Pa, other.poisson_ratio)
-            r_star = s.radius_m if math.isinf(radius) else s.radius_m * radius / (
-                s.radius_m + radius)
-            m_star = s.mass_kg if math.isinf(mass) else s.mass_kg * mass / (s.mass_kg + mass)
-            out.update({f"E_star_Pa[{label}]": e_star, f"G_star_Pa[{label}]": g_star,
-                        f"R_star_m[{label}]": r_star, f"m_star_kg[{label}]": m_star})
-            if law.normal_model == "hooke":
-                k_n = float(law.normal_stiffness_N_m)
-                out[f"k_n_N_m[{label}]"] = k_n
-                out[f"c_n_N_s_m[{label}]"] = 2.0 * zeta * math.sqrt(m_star * k_n)
-            else:
-                s_n = 2.0 * e_star * math.sqrt(r_star * overlap)
-                out[f"S_n_N_m[{label}]"] = s_n
-                out[f"c_n_N_s_m[{label}]"] = (
-                    2.0 * math.sqrt(5.0 / 6.0) * zeta * math.sqrt(m_star * s_n))
-                out[f"k_t_N_m[{label}]"] = 8.0 * g_star * math.sqrt(r_star * overlap)
-        return out
+    def stepping_time(self, workdir: Path) -> tuple[float | None, str]:
+        """``wall_s`` of own_solver's status.json: the stepping alone (set-up and table
+        building excluded)."""
+        path = Path(workdir) / STATUS_FILE
+        try:
+            wall = float(json.loads(path.read_text())["wall_s"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return None, f"no wall_s in {path.name}"
+        return wall, "own_solver status.json wall_s"
 
 
 ENGINE_CLASS = OwnEngine

@@ -1,0 +1,209 @@
+"""What a case declares for the reports, as data: its physics notes, the curves of interest of
+each variant (:class:`Focus`), the theory curves to draw (:class:`Curve`) and, for a sweep, the
+curves across it. The workbench's cases produce them (``Case.declare``) and the runner writes them
+into ``summary.json`` under ``cases``; comparisons only draws what is declared here and never
+guesses which sphere or direction matters, nor restates a formula.
+
+Everything is SI; a curve is a pair of sampled sequences (x, y). The plots choose display units
+by figure kind (ms, µm, mm).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+#: The figures a variant's theory curve can belong to (x, y): force–overlap (m, N), force–time
+#: and velocity–time (s, N or m/s), load–deflection (m, N); ``sweep`` curves belong to a sweep.
+FIGURES = ("force-overlap", "force-time", "velocity-time", "load-deflection", "sweep")
+#: How a curve is drawn: the theory of the variant, the identity line, an alternative model
+#: (e.g. the standard damping law's inflated restitution).
+STYLES = ("theory", "identity", "alternative")
+
+
+def _floats(values: Sequence[float]) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
+
+
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class Notes:
+    """The physics of a case in two lines: what happens, and the formulas of its references."""
+
+    physics: str
+    formula: str = ""
+
+
+@dataclass(frozen=True)
+class Focus:
+    """The sphere whose force, overlap and velocity (or displacement) curves a variant's figures
+    and the curve checks between engines follow, and along which directions.
+
+    ``wall_id`` or ``partner_id``: the body its overlap is measured against (none: no overlap
+    curve). ``quantity``: ``velocity``, or ``displacement`` for quasi-static (Cundall-damped)
+    runs whose residual velocities carry no physics. ``not_comparable``: why its curves must not
+    be compared between engines (a chaotic many-sphere bed), or ''."""
+
+    sphere_id: int
+    force_direction: tuple[float, float, float]
+    velocity_direction: tuple[float, float, float]
+    wall_id: int | None = None
+    partner_id: int | None = None
+    quantity: Literal["velocity", "displacement"] = "velocity"
+    not_comparable: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"sphere_id": self.sphere_id, "force_direction": list(self.force_direction),
+                "velocity_direction": list(self.velocity_direction), "wall_id": self.wall_id,
+                "partner_id": self.partner_id, "quantity": self.quantity,
+                "not_comparable": self.not_comparable}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Focus:
+        return cls(int(d["sphere_id"]), tuple(d["force_direction"]),
+                   tuple(d["velocity_direction"]), d.get("wall_id"), d.get("partner_id"),
+                   d.get("quantity", "velocity"), d.get("not_comparable", ""))
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One theory curve: samples (x, y) in SI, a legend label and a caption sentence."""
+
+    figure: str
+    label: str
+    x: tuple[float, ...]
+    y: tuple[float, ...]
+    caption: str = ""
+    style: str = "theory"
+
+    def __post_init__(self) -> None:
+        if self.figure not in FIGURES:
+            raise ValueError(f"figure must be one of {FIGURES}, got {self.figure!r}")
+        if self.style not in STYLES:
+            raise ValueError(f"style must be one of {STYLES}, got {self.style!r}")
+        object.__setattr__(self, "x", _floats(self.x))
+        object.__setattr__(self, "y", _floats(self.y))
+        if len(self.x) != len(self.y):
+            raise ValueError("a curve needs as many x as y samples")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"figure": self.figure, "label": self.label,
+                "x": [_finite_or_none(v) for v in self.x],
+                "y": [_finite_or_none(v) for v in self.y], "caption": self.caption,
+                "style": self.style}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Curve:
+        nan = math.nan
+        return cls(d["figure"], d["label"], [nan if v is None else v for v in d["x"]],
+                   [nan if v is None else v for v in d["y"]], d.get("caption", ""),
+                   d.get("style", "theory"))
+
+
+@dataclass(frozen=True)
+class VariantDeclaration:
+    variant: str
+    focus: Focus | None
+    curves: tuple[Curve, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"variant": self.variant,
+                "focus": None if self.focus is None else self.focus.to_dict(),
+                "curves": [c.to_dict() for c in self.curves]}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> VariantDeclaration:
+        focus = d.get("focus")
+        return cls(d["variant"], None if focus is None else Focus.from_dict(focus),
+                   tuple(Curve.from_dict(c) for c in d.get("curves") or ()))
+
+
+@dataclass(frozen=True)
+class SweepDeclaration:
+    """A sweep of one parameter (the other parameters ``fixed``), and for one observable the
+    axis labels and the theory curves across it."""
+
+    param: str
+    observable: str
+    fixed: Mapping[str, Any]
+    x_label: str
+    y_label: str
+    curves: tuple[Curve, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"param": self.param, "observable": self.observable, "fixed": dict(self.fixed),
+                "x_label": self.x_label, "y_label": self.y_label,
+                "curves": [c.to_dict() for c in self.curves]}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> SweepDeclaration:
+        return cls(d["param"], d["observable"], dict(d.get("fixed") or {}), d["x_label"],
+                   d["y_label"], tuple(Curve.from_dict(c) for c in d.get("curves") or ()))
+
+
+@dataclass(frozen=True)
+class CaseDeclaration:
+    name: str
+    description: str
+    notes: Notes
+    variants: tuple[VariantDeclaration, ...] = ()
+    sweeps: tuple[SweepDeclaration, ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "description": self.description,
+                "notes": {"physics": self.notes.physics, "formula": self.notes.formula},
+                "variants": [v.to_dict() for v in self.variants],
+                "sweeps": [s.to_dict() for s in self.sweeps]}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> CaseDeclaration:
+        notes = d.get("notes") or {}
+        return cls(d["name"], d.get("description", ""),
+                   Notes(notes.get("physics", ""), notes.get("formula", "")),
+                   tuple(VariantDeclaration.from_dict(v) for v in d.get("variants") or ()),
+                   tuple(SweepDeclaration.from_dict(s) for s in d.get("sweeps") or ()))
+
+    def variant(self, name: str) -> VariantDeclaration | None:
+        return next((v for v in self.variants if v.variant == name), None)
+
+    def sweep(self, param: str, observable: str, fixed: Mapping[str, Any]
+              ) -> SweepDeclaration | None:
+        return next((s for s in self.sweeps if s.param == param and s.observable == observable
+                     and dict(s.fixed) == dict(fixed)), None)
+
+
+def declarations_of(summary: Mapping[str, Any]) -> dict[str, CaseDeclaration]:
+    """case name -> its declaration, from a summary's ``cases`` (empty when it has none)."""
+    return {d["name"]: CaseDeclaration.from_dict(d) for d in summary.get("cases") or ()}
+
+
+def find_sweeps(runs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Groups of variants of one case that differ in exactly one parameter.
+
+    Returns ``[{"param", "fixed": {...}, "variants": [...]}]`` for every parameter p and every
+    setting of the other parameters shared by at least two variants with different values of p.
+    """
+    import json
+
+    params: dict[str, dict[str, Any]] = {}
+    for r in runs:
+        params.setdefault(r["variant"], dict(r.get("params") or {}))
+    if len(params) < 2:
+        return []
+    names = list(dict.fromkeys(k for p in params.values() for k in p))
+    sweeps = []
+    for p in names:
+        groups: dict[str, list[str]] = {}
+        for variant, values in params.items():
+            rest = {k: v for k, v in values.items() if k != p}
+            groups.setdefault(json.dumps(rest, sort_keys=True, default=str), []).append(variant)
+        for key, variants in groups.items():
+            distinct = {json.dumps(params[v].get(p), default=str) for v in variants}
+            if len(variants) >= 2 and len(distinct) == len(variants):
+                sweeps.append({"param": p, "fixed": json.loads(key), "variants": variants})
+    return sweeps

@@ -1,0 +1,475 @@
+"""The YADE driver: the program that runs inside YADE's Python.
+
+``yade -jN -n -x run.py`` executes the entry script ``run.py`` (rendered from
+``templates/yade/run.py.j2``) in YADE's own namespace, on Debian's Python 3, not on the
+workbench's interpreter. The entry script loads this file (the adapter writes a copy of it into
+the run directory) and calls :func:`main` with that namespace and the data file
+(:data:`DATA_FILE`), which holds every number of the adapter's plan in SI (YADE has no units).
+
+So this module uses the standard library only. It never imports the workbench (the run
+directory is self-contained) and never imports YADE: YADE's names (``O``, ``Vector3``,
+``utils`` and the engine and material classes) come in as the namespace :func:`main` is given.
+Its pure parts (the load sum, the leapfrog realignment, the rows, the elastic energy, the
+readback, the CSV format, the timing record) work on plain values and are tested without YADE
+(``tests/engines/test_yade_driver.py``); :class:`Driver` applies them to YADE.
+
+What a run does (docs/engines.md#yade-script-conventions):
+
+* materials, spheres, axis-aligned walls, the engine list ``ForceResetter``,
+  ``InsertionSortCollider``, ``InteractionLoop`` (the law's functors), a ``PyRunner`` every step
+  (:meth:`Driver.step`) and ``NewtonIntegrator``; then the bonds (cohesive interactions created
+  at the initial distance);
+* ``O.run(N + 1, True)``: the extra step supplies v(N+½) for the last row;
+* the tables (``particles.csv``, ``contacts.csv``, ``bonds.csv``, ``energy.csv``), the
+  parameters YADE computed for the first contact of each kind (``readback.json``), the timing
+  marks (``bench_timing.json``) and, last, ``wb_status.json``.
+
+Sampling (docs/engines.md#yade-output-and-realignment): the PyRunner runs after the contact
+forces of step n and before the integrator, where pos = x(n), ``O.forces`` = the contact and
+bond forces at x(n) (no gravity, loads not yet added) and vel = v(n−½). A row is written with
+x(n), F(n) and v(n) = (v(n−½) + v(n+½))/2, completed one step later. At step 0 the scenario's
+v(0) becomes v(−½) = v(0) − dt/2 a(0), so the run is velocity Verlet started from v(0).
+
+Applied loads arrive as the scenario's breakpoints; their magnitude is own_solver's own
+``loads.piecewise_linear``, imported from the copy of own_solver/loads.py the adapter puts
+beside this file (:data:`LOADS_FILE`; it needs numpy, which YADE's Python has), so YADE is given
+the very numbers own_solver computes. The driver adds the forces after the sample is taken and
+sums their work by the trapezoid rule
+(docs/engines.md#yade-local-damping-gravity-loads-and-fixed-spheres).
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import math
+import socketserver
+import threading
+import time
+
+#: The data file's format; the adapter writes it, :func:`check_format` refuses another.
+FORMAT = 1
+DATA_FILE = "yade_input.json"
+#: the bundle's copy of own_solver/loads.py (the one definition of a load's magnitude)
+LOADS_FILE = "wb_loads.py"
+STATUS_FILE = "wb_status.json"
+READBACK_FILE = "readback.json"
+TIMING_FILE = "bench_timing.json"
+PARTICLES_FILE = "particles.csv"
+CONTACTS_FILE = "contacts.csv"
+BONDS_FILE = "bonds.csv"
+ENERGY_FILE = "energy.csv"
+
+PARTICLE_COLUMNS = ("t_s", "id", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
+                    "wx_rad_s", "wy_rad_s", "wz_rad_s", "fx_N", "fy_N", "fz_N")
+CONTACT_COLUMNS = ("t_s", "i", "j", "overlap_m", "fn_N", "ft_N")
+BOND_COLUMNS = ("t_s", "i", "j", "intact")
+ENERGY_COLUMNS = ("t_s", "elastic_J", "load_work_J")
+#: Where a particle row holds v and ω (PARTICLE_COLUMNS).
+VELOCITY_COLUMN, ANGULAR_VELOCITY_COLUMN = 5, 8
+
+#: The contact law of each of the adapter's laws (the Law2 functor of the InteractionLoop).
+CONTACT_LAW = {"hertz": "Law2_ScGeom_MindlinPhys_Mindlin",
+               "hooke": "Law2_ScGeom_ViscElPhys_Basic",
+               "cohfrict": "Law2_ScGeom6D_CohFrictPhys_CohesionMoment"}
+#: The numbers read back from the first interaction of each kind, and the flags.
+READBACK_KEYS = ("kno", "kso", "betan", "betas", "kn", "ks", "cn", "cs", "kr", "ktw",
+                 "tangensOfFrictionAngle", "normalAdhesion", "shearAdhesion", "unp")
+READBACK_FLAGS = ("cohesionBroken", "cohesionDisablesFriction", "momentRotationLaw", "fragile")
+
+
+# --- pure parts (no YADE) ---------------------------------------------------------------------
+
+def check_format(data):
+    """The data file is the one this driver reads (its ``format``), else ValueError."""
+    if data.get("format") != FORMAT:
+        raise ValueError(f"yade driver: data format {data.get('format')!r}, this driver "
+                         f"reads {FORMAT!r}")
+
+
+def load_magnitude_function():
+    """``piecewise_linear`` of the bundle's copy of own_solver/loads.py (:data:`LOADS_FILE`)."""
+    import importlib
+
+    return importlib.import_module(LOADS_FILE[:-3]).piecewise_linear
+
+
+def applied_forces(loads, t, zero, magnitude):
+    """{body: Σ direction F(t)} of ``loads`` = ((body, direction, times, forces), ...) at t; loads
+    on one body add. ``magnitude(times, forces, count, t)`` is own_solver.loads.piecewise_linear
+    (imported from the bundle's copy, :data:`LOADS_FILE`); ``zero`` the zero vector (a Vector3 in
+    YADE)."""
+    out = {}
+    for body, direction, times, forces in loads:
+        out[body] = out.get(body, zero) + direction * magnitude(times, forces, len(times), t)
+    return out
+
+
+def load_work_step(force_before, force_now, position_now, position_before):
+    """Work of a load over one step: the trapezoid of F(n−1) and F(n) over x(n) − x(n−1)."""
+    return 0.5 * (force_before + force_now).dot(position_now - position_before)
+
+
+def half_step_back(velocity, force, mass, gravity, dt):
+    """v(−½) = v(0) − dt/2 (F/m + g): YADE's leapfrog holds v(n−½)."""
+    return velocity - 0.5 * dt * (force / mass + gravity)
+
+
+def half_step_back_angular(angular_velocity, torque, inertia, dt, vector):
+    """ω(−½) = ω(0) − dt/2 T/I (principal moments ``inertia``); ``vector`` builds a vector."""
+    return angular_velocity - 0.5 * dt * vector(torque[0] / inertia[0], torque[1] / inertia[1],
+                                                torque[2] / inertia[2])
+
+
+def particle_row(t, sphere_id, position, velocity, angular_velocity, force):
+    """A particle row (PARTICLE_COLUMNS) with v(n−½) and ω(n−½), completed by
+    :func:`complete_row` one step later."""
+    return [t, sphere_id, position[0], position[1], position[2],
+            velocity[0], velocity[1], velocity[2],
+            angular_velocity[0], angular_velocity[1], angular_velocity[2],
+            force[0], force[1], force[2]]
+
+
+def complete_row(row, velocity, angular_velocity):
+    """v(n) = (v(n−½) + v(n+½))/2 and the same for ω, in place: the row holds the velocities of
+    half a step before, ``velocity`` and ``angular_velocity`` are those of half a step after."""
+    v, w = VELOCITY_COLUMN, ANGULAR_VELOCITY_COLUMN
+    for c in range(3):
+        row[v + c] = 0.5 * (row[v + c] + velocity[c])
+        row[w + c] = 0.5 * (row[w + c] + angular_velocity[c])
+
+
+def row_is_finite(row):
+    return all(math.isfinite(c) for c in row)
+
+
+def table_pair(a, b):
+    """The scenario ids of an interaction in the tables' order: a wall (negative id) second,
+    else the smaller sphere id first."""
+    if b > 0 and (a < 0 or b < a):
+        a, b = b, a
+    return a, b
+
+
+def interaction_kind(law, other_id, phys):
+    """'sphere_wall', 'bond' (an intact CohFrict bond) or 'sphere_sphere': the readback key of
+    an interaction whose second body (in :func:`table_pair` order) is ``other_id``."""
+    if other_id < 0:
+        return "sphere_wall"
+    if law == "cohfrict" and not phys.cohesionBroken:
+        return "bond"
+    return "sphere_sphere"
+
+
+def elastic_energy(law, phys, geom):
+    """Elastic energy stored in one interaction from YADE's own stiffnesses: Hertz
+    2/5 k_no δ^{5/2} (k_no δ^{3/2} integrated) and the Mindlin spring |F_s|²/(2 k_s); Hooke
+    k_n δ²/2 and |F_s|²/(2 k_s); a CohFrict bond |F|²/(2k) of its four springs."""
+    energy = 0.0
+    if law == "hertz":
+        if geom.penetrationDepth > 0:
+            energy += 0.4 * phys.kno * geom.penetrationDepth ** 2.5
+        if phys.ks > 0:
+            energy += 0.5 * phys.shearElastic.squaredNorm() / phys.ks
+    elif law == "hooke":
+        energy += 0.5 * phys.kn * max(geom.penetrationDepth, 0.0) ** 2
+        if phys.ks > 0:
+            energy += 0.5 * phys.shearForce.squaredNorm() / phys.ks
+    else:
+        energy += 0.5 * phys.normalForce.squaredNorm() / phys.kn
+        energy += 0.5 * phys.shearForce.squaredNorm() / phys.ks
+        if phys.kr > 0:
+            energy += 0.5 * phys.moment_bending.squaredNorm() / phys.kr
+        if phys.ktw > 0:
+            energy += 0.5 * phys.moment_twist.squaredNorm() / phys.ktw
+    return energy
+
+
+def readback_entry(values):
+    """The readback of one interaction from its ``phys.dict()``: the numbers of READBACK_KEYS
+    and the flags of READBACK_FLAGS it has."""
+    out = {k: float(values[k]) for k in READBACK_KEYS
+           if k in values and isinstance(values[k], (int, float))}
+    for k in READBACK_FLAGS:
+        if k in values:
+            out[k] = bool(values[k])
+    return out
+
+
+def csv_field(value):
+    """A bool as 0/1, an int as itself, anything else as its float's repr (exact)."""
+    if isinstance(value, bool):
+        return str(int(value))
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def csv_text(header, rows):
+    lines = [",".join(header)]
+    lines += [",".join(csv_field(c) for c in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def timing_record(marks, n_steps):
+    """What ``workbench bench`` reads: the perf_counter seconds from the end of the step-0 hook
+    to the start of the step-N hook (N force evaluations and integrations), None when the run
+    stopped before step N."""
+    start, end = marks.get("start"), marks.get("end")
+    wall = end - start if start is not None and end is not None else None
+    return {"wall_s": wall, "steps": n_steps, "start_s": start, "end_s": end}
+
+
+def status_record(stopped, iterations, rows):
+    return {"completed": not stopped, "iterations": iterations, "stopped": stopped,
+            "rows": rows}
+
+
+def close_servers():
+    """``yade`` starts a TCP Python prompt (port 9000 and up) and an XMLRPC info server (21000
+    and up) before it runs the script, and no option or environment variable turns them off.
+    Shut both down at once, so concurrent runs hold no ports while they compute."""
+    for obj in gc.get_objects():
+        if issubclass(type(obj), socketserver.BaseServer):  # not a proxy's __class__
+            def stop(server=obj):
+                server.shutdown()
+                server.server_close()
+            threading.Thread(target=stop, daemon=True).start()
+
+
+# --- the run (on YADE) ------------------------------------------------------------------------
+
+class Driver:
+    """One run: :meth:`build`, :meth:`run`, :meth:`write`. ``yade`` is the namespace YADE runs
+    the entry script in (``globals()`` there): ``O``, ``Vector3``, ``utils`` and the classes."""
+
+    def __init__(self, data, yade):
+        check_format(data)
+        self.data = data
+        self.yade = yade
+        self.O = yade["O"]
+        self.vector = yade["Vector3"]
+        self.law = data["law"]
+        self.dt = data["dt_s"]
+        self.n_steps = data["n_steps"]
+        self.every = data["output_every"]
+        self.gravity = self.vector(*data["gravity_m_s2"])
+        self.materials = []     # material key -> YADE material id
+        self.body = {}          # scenario sphere id -> YADE body id
+        self.scenario_id = {}   # YADE body id -> scenario id (spheres >= 1, walls < 0)
+        self.ids, self.bids, self.mobile = [], [], []
+        self.bonds = []
+        self.loads = []         # (body, direction, times, forces)
+        self.magnitude = None   # own_solver.loads.piecewise_linear (the bundle's copy)
+        self.rows, self.contact_rows, self.bond_rows, self.energy_rows = [], [], [], []
+        self.readback = {}
+        self.pending = None     # index of the first row waiting for v(n+1/2)
+        self.load_work = 0.0
+        self.previous_loads = []
+        self.stopped = ""
+        self.marks = {}
+
+    # --- set-up ---------------------------------------------------------------------------
+    def build(self):
+        self.O.dt = self.dt
+        self.build_materials()
+        self.build_bodies()
+        self.build_engines()
+        self.build_bonds()
+        self.build_loads()
+
+    def build_materials(self):
+        """One YADE material per entry (kind, keyword arguments in order); its key is its
+        index."""
+        for material in self.data["materials"]:
+            kind = self.yade[material["kind"]]
+            self.materials.append(self.O.materials.append(kind(**dict(material["args"]))))
+
+    def build_bodies(self):
+        O, utils, vector = self.O, self.yade["utils"], self.vector
+        for s in self.data["spheres"]:
+            bid = O.bodies.append(utils.sphere(tuple(s["center_m"]), s["radius_m"],
+                                               material=self.materials[s["material"]],
+                                               fixed=s["fixed"]))
+            if not s["fixed"]:
+                O.bodies[bid].state.vel = vector(*s["velocity_m_s"])
+                O.bodies[bid].state.angVel = vector(*s["angular_velocity_rad_s"])
+            self.body[s["id"]] = bid
+            self.scenario_id[bid] = s["id"]
+        # an infinite plane at ``position`` along ``axis``, acting on the side ``sense`` points to
+        for w in self.data["walls"]:
+            bid = O.bodies.append(utils.wall(w["position_m"], axis=w["axis"], sense=w["sense"],
+                                             material=self.materials[w["material"]]))
+            self.scenario_id[bid] = w["id"]
+        self.ids = [s["id"] for s in self.data["spheres"]]
+        self.bids = [self.body[sid] for sid in self.ids]
+        self.mobile = [not s["fixed"] for s in self.data["spheres"]]
+
+    def build_engines(self):
+        y = self.yade
+        # The PyRunner's command runs in the entry script's namespace.
+        y["wb_step"] = self.step
+        self.O.engines = [
+            y["ForceResetter"](),
+            y["InsertionSortCollider"](self.bounding_functors()),
+            y["InteractionLoop"](*self.interaction_functors()),
+            # after the contact forces of step n (positions x(n)), before the integrator:
+            # sample and apply the loads of t(n)
+            y["PyRunner"](command="wb_step()", iterPeriod=1, initRun=True, updateGlobals=False,
+                          label="wb_runner"),
+            y["NewtonIntegrator"](damping=self.data["local_damping"], gravity=self.gravity,
+                                  label="newton"),
+        ]
+
+    def bounding_functors(self):
+        y = self.yade
+        return [y["Bo1_Sphere_Aabb"]()] + ([y["Bo1_Wall_Aabb"]()] if self.data["walls"] else [])
+
+    def interaction_functors(self):
+        """The InteractionLoop's geometry, physics and law functors of the law."""
+        y, law = self.yade, self.law
+        if law == "hertz":
+            return ([y["Ig2_Sphere_Sphere_ScGeom"](), y["Ig2_Wall_Sphere_ScGeom"](hertzian=True)],
+                    [y["Ip2_FrictMat_FrictMat_MindlinPhys"](betan=self.data["betan"],
+                                                           betas=self.data["betas"])],
+                    [y[CONTACT_LAW[law]]()])
+        if law == "hooke":
+            return ([y["Ig2_Sphere_Sphere_ScGeom"](), y["Ig2_Wall_Sphere_ScGeom"](hertzian=True)],
+                    [y["Ip2_ViscElMat_ViscElMat_ViscElPhys"]()],
+                    [y[CONTACT_LAW[law]]()])
+        if law == "cohfrict":
+            return ([y["Ig2_Sphere_Sphere_ScGeom6D"]()],
+                    [y["Ip2_CohFrictMat_CohFrictMat_CohFrictPhys"]()],
+                    [y[CONTACT_LAW[law]]()])
+        raise ValueError(f"yade driver: unknown law {law!r}")
+
+    def build_bonds(self):
+        """Cohesive CohFrictPhys created now, with the initial distance as the equilibrium; the
+        shear strength is the cohesion alone while the bond is intact."""
+        utils = self.yade["utils"]
+        for si, sj in self.data["bonds"]:
+            inter = utils.createInteraction(self.body[si], self.body[sj])
+            inter.phys.initCohesion = True
+            inter.phys.unp = inter.geom.penetrationDepth
+            inter.phys.cohesionDisablesFriction = True
+            self.bonds.append((si, sj))
+
+    def build_loads(self):
+        self.loads = [(self.body[ld["sphere_id"]], self.vector(*ld["direction"]),
+                       tuple(ld["times_s"]), tuple(ld["forces_N"]))
+                      for ld in self.data["loads"]]
+        if self.loads and self.magnitude is None:
+            self.magnitude = load_magnitude_function()
+
+    # --- the per-step hook ----------------------------------------------------------------
+    def step(self):
+        """The PyRunner's hook, with the timing marks around steps 0..N_STEPS."""
+        s = self.O.iter
+        if s == self.n_steps:
+            self.marks["end"] = time.perf_counter()
+        self.sample_and_load(s)
+        if s == 0:
+            self.marks["start"] = time.perf_counter()
+
+    def sample_and_load(self, s):
+        O, vector = self.O, self.vector
+        t = s * self.dt
+        loads = (applied_forces(self.loads, t, vector(0, 0, 0), self.magnitude)
+                 if self.loads else {})
+        if s == 0:
+            self.first_half_step(loads)
+        if self.pending is not None:
+            self.complete_pending()
+        for bid, force, x_before in self.previous_loads:
+            force_now = loads.get(bid, vector(0, 0, 0))
+            self.load_work += load_work_step(force, force_now, O.bodies[bid].state.pos, x_before)
+        if s % self.every == 0 and s <= self.n_steps:
+            self.pending = len(self.rows)
+            finite = True
+            for sid, bid in zip(self.ids, self.bids, strict=True):
+                st = O.bodies[bid].state
+                row = particle_row(t, sid, st.pos, st.vel, st.angVel, O.forces.f(bid))
+                finite = finite and row_is_finite(row)
+                self.rows.append(row)
+            self.sample_interactions(t)
+            if not finite:
+                self.stopped = f"non-finite state at step {s}"
+                O.pause()
+        for bid, force in loads.items():
+            O.forces.addF(bid, force, permanent=False)
+        self.previous_loads = [(bid, force, vector(O.bodies[bid].state.pos))
+                               for bid, force in loads.items()]
+
+    def first_half_step(self, loads):
+        O, vector = self.O, self.vector
+        for bid, mobile in zip(self.bids, self.mobile, strict=True):
+            if not mobile:
+                continue
+            st = O.bodies[bid].state
+            force = O.forces.f(bid) + loads.get(bid, vector(0, 0, 0))
+            st.vel = half_step_back(st.vel, force, st.mass, self.gravity, self.dt)
+            st.angVel = half_step_back_angular(st.angVel, O.forces.t(bid), st.inertia, self.dt,
+                                               vector)
+
+    def complete_pending(self):
+        for k, bid in enumerate(self.bids):
+            st = self.O.bodies[bid].state
+            complete_row(self.rows[self.pending + k], st.vel, st.angVel)
+        self.pending = None
+
+    def sample_interactions(self, t):
+        O = self.O
+        elastic = 0.0
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            a, b = table_pair(self.scenario_id[i.id1], self.scenario_id[i.id2])
+            p, g = i.phys, i.geom
+            fn = p.normalForce.dot(g.normal)
+            self.contact_rows.append((t, a, b, g.penetrationDepth, fn, p.shearForce.norm()))
+            elastic += elastic_energy(self.law, p, g)
+            kind = interaction_kind(self.law, b, p)
+            if kind not in self.readback:
+                self.readback[kind] = readback_entry(p.dict())
+        for si, sj in self.bonds:
+            bi, bj = self.body[si], self.body[sj]
+            i = O.interactions[bi, bj] if O.interactions.has(bi, bj) else None
+            intact = i is not None and i.isReal and not i.phys.cohesionBroken
+            self.bond_rows.append((t, si, sj, intact))
+        self.energy_rows.append((t, elastic, self.load_work))
+
+    # --- run and write --------------------------------------------------------------------
+    def run(self):
+        """N_STEPS + 1 integrator steps: the last row (step N_STEPS) takes its velocity from
+        v(N+1/2). ``wait=True`` matters: without it O.run returns at once."""
+        self.O.run(self.n_steps + 1, True)
+        if self.pending is not None:
+            self.complete_pending()
+
+    def write(self):
+        for name, header, rows in ((PARTICLES_FILE, PARTICLE_COLUMNS, self.rows),
+                                   (CONTACTS_FILE, CONTACT_COLUMNS, self.contact_rows),
+                                   (BONDS_FILE, BOND_COLUMNS, self.bond_rows),
+                                   (ENERGY_FILE, ENERGY_COLUMNS, self.energy_rows)):
+            with open(name, "w") as out:
+                out.write(csv_text(header, rows))
+        with open(READBACK_FILE, "w") as out:
+            json.dump(self.readback, out, indent=1, sort_keys=True)
+        with open(TIMING_FILE, "w") as out:
+            json.dump(timing_record(self.marks, self.n_steps), out)
+        # last: its presence says the script finished
+        with open(STATUS_FILE, "w") as out:
+            json.dump(status_record(self.stopped, self.O.iter, len(self.rows)), out)
+
+
+def main(yade, data_file=DATA_FILE):
+    """Run the scenario of ``data_file`` in YADE's namespace ``yade`` (the entry script's
+    ``globals()``), writing the tables into the current directory."""
+    close_servers()
+    with open(data_file) as f:
+        data = json.load(f)
+    driver = Driver(data, yade)
+    driver.build()
+    driver.run()
+    driver.write()
+    return driver
