@@ -69,6 +69,18 @@ def test_in_the_stick_regime_the_tangential_references_say_why_they_are_not_comp
     assert refs["normal_restitution"].valid and refs["contact_time_s"].valid
 
 
+def test_with_tension_allowed_the_tangential_references_say_why_they_do_not_hold():
+    refs = CASE.theory({"tension_at_separation": "true", "damping_law": "standard",
+                        "restitution": "0.6"})
+    for name in ("tangential_restitution", "rebound_angular_velocity_rad_s", "rebound_angle_deg"):
+        assert not refs[name].valid and "tension allowed" in refs[name].reason
+    assert refs["normal_restitution"].valid
+    # elastic, nothing pulls: the impulse solution holds with or without the clamp
+    elastic = CASE.theory({"tension_at_separation": "true", "damping_law": "standard",
+                           "restitution": "1.0"})
+    assert elastic["rebound_angular_velocity_rad_s"].valid
+
+
 def test_a_head_on_impact_has_no_tangential_restitution_but_a_valid_spin_reference():
     refs = CASE.theory({"tangential_velocity_m_s": "0.0"})
     assert not refs["tangential_restitution"].valid

@@ -333,6 +333,13 @@ class ObliqueImpact(Case):
         e = rebound.value if rebound.valid else expected_restitution(p)
         v_n, v_t = p["normal_velocity_m_s"], p["tangential_velocity_m_s"]
         s = self.sliding(p)
+        if p["tension_at_separation"] and p["restitution"] < 1.0:
+            why = ("with tension allowed the dashpot pulls at the end of the contact, where the "
+                   "friction limit (μ|F_n| or μ max(F_n, 0)) is each engine's choice: the "
+                   "impulse solution's J_t = μ J_n does not hold (own, which takes μ|F_n|: "
+                   "J_t = 1.023 μ J_n at e = 0.57); compared between engines")
+            return {**refs, **{k: Reference(math.nan, valid=False, reason=why)
+                               for k in TANGENTIAL}}
         if s.sliding_ratio < 1.0:
             why = (f"the contact point sticks before the contact ends (sliding ratio "
                    f"|v_c| / (3.5 μ (1+e) v_n) = {s.sliding_ratio:.3g} < 1): the rebound "
