@@ -246,7 +246,8 @@ def _subtract_from_row(array, s, column, vector):
 @njit(**_JIT)
 def contact_forces(candidates, bodies, law, motion, derived, dt, history, touching, intact,
                    loads_on, report, tables):
-    """interactions.contact_forces over every candidate (no bonds, no bridges), in place.
+    """interactions.contact_forces over every candidate (no liquid bridges; a pair held by an
+    intact bond has no contact), in place.
 
     ``candidates`` (i, partner, pair_count), ``bodies`` (radius and the per-body mixing
     arrays, walls), ``law`` (contact.LawConstants), ``motion`` (position, velocity, spin, acc,
