@@ -22,21 +22,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from case_runs import assert_meets_theory, clamped_restitution_check, run, run_case
 from golden_compare import check_golden
 
 from comparisons.checks import compare
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
 from workbench import damping
-from workbench.cases import get_case
 from workbench.cases import theory as th
-from workbench.cases.base import contact_constants
 from workbench.engines import lammps as lammps_module
 from workbench.engines.base import Unsupported
 from workbench.engines.lammps import (
@@ -46,7 +43,6 @@ from workbench.engines.lammps import (
     load_expression,
     partner_material,
 )
-from workbench.engines.sanity import check_trajectory
 from workbench.scenario import (
     Bond,
     BondMaterial,
@@ -69,7 +65,6 @@ def effective_shear_modulus(e1, nu1, e2, nu2):
 
 
 GOLDEN = Path(__file__).parent / "golden" / "lammps"
-TIMINGS: dict[str, float] = {}
 
 # Glass-like sphere on a rigid wall, the set-up of docs/engines.md#clamped-restitution-check:
 # R = 4 mm, E = 70 GPa.
@@ -104,39 +99,6 @@ def wall_impact(restitution=1.0, law="clamp_corrected", tension=False):
         contact=ContactLaw(restitution=restitution, damping_law=law,
                            tension_at_separation=tension),
         dt_s=IMPACT_DT_S, duration_s=IMPACT_DURATION_S, output_every=1)
-
-
-def run(engine: LammpsEngine, scenario: Scenario, tmp_path: Path, label: str):
-    """render, run, read and the sanity stage (the runner's steps), timed."""
-    t0 = time.perf_counter()
-    record = engine.run(engine.render(scenario), tmp_path / label)
-    traj = check_trajectory(engine.read(record.workdir), record.workdir, scenario, engine.name)
-    TIMINGS[label] = time.perf_counter() - t0
-    return traj
-
-
-def run_case(engine, tmp_path, case_name, overrides, label, change=None):
-    """A case variant run as the runner runs it (``change``: a function of its scenario, for a
-    set-up the case does not offer): the scenario, trajectory and the case's observables."""
-    case = get_case(case_name)
-    params = case.resolve(overrides)
-    scenario = case.build(params)
-    if change is not None:
-        scenario = change(scenario)
-    traj = run(engine, scenario, tmp_path, label)
-    return SimpleNamespace(case=case, params=params, scenario=scenario, traj=traj,
-                           observed=case.observe(traj, scenario, params))
-
-
-def assert_meets_theory(r):
-    """Every observable of the case run ``r`` against the case's theory within the case's
-    tolerance (the runner's comparison, comparisons.checks.compare)."""
-    refs = r.case.theory(r.params)
-    for name, value in r.observed.items():
-        _, rel_error, verdict, why = compare(value, refs[name],
-                                             r.case.tolerance_for(name, r.params))
-        print(f"{r.case.name} {name}: {value!r} vs {refs[name].value!r} ({rel_error:.2e})")
-        assert verdict == "pass", (name, why)
 
 
 # --- pure: the mapping ----------------------------------------------------------------------
@@ -366,23 +328,11 @@ def test_finite_wall_material_gives_the_dissimilar_hertz_contact(engine, tmp_pat
 
 # --- real engine: restitution ---------------------------------------------------------------
 
-def clamped_restitution_check():
-    """restitution_drop in the set-up of docs/engines.md#clamped-restitution-check: R = 4 mm,
-    E = 70 GPa, nu = 0.28, e = 0.35 with the standard law and the force clamped, at zero gravity
-    from a gap of R/1000 at 1 m/s, dt = t_c/200 of the elastic impact."""
-    overrides = {"radius_m": R, "density_kg_m3": RHO, "youngs_modulus_Pa": E,
-                 "poisson_ratio": NU, "restitution": 0.35, "damping_law": "standard",
-                 "gravity_m_s2": 0.0, "drop_height_m": 1e-3 * R, "velocity_m_s": 1.0}
-    c = contact_constants(get_case("restitution_drop").resolve(overrides), "sphere_wall")
-    elastic = th.hertz_impact(c.e_star, c.r_star, c.m_star, 1.0)
-    return {**overrides, "dt_s": elastic.contact_time_s / 200}
-
-
 @pytest.mark.engine
 def test_limit_damping_clamps_the_force_and_gives_the_measured_restitution_of_engines_md(
         engine, tmp_path):
     # docs/engines.md#lammps-clamping: measured 0.4333 clamped, against the theory's 0.4342
-    r = run_case(engine, tmp_path, "restitution_drop", clamped_restitution_check(),
+    r = run_case(engine, tmp_path, "restitution_drop", clamped_restitution_check(RHO),
                  "clamped_restitution")
     assert r.observed["restitution_measured"] == pytest.approx(0.4333, abs=1e-3)
     assert_meets_theory(r)
@@ -464,9 +414,3 @@ def test_golden_inputs_run_and_read_back(engine, tmp_path, name):
     traj = run(engine, golden_scenarios()[name], tmp_path, f"golden_{name}")
     assert not traj.particles.empty and np.isfinite(
         traj.energy[["kinetic_J", "rotational_J", "potential_J"]]).all().all()
-
-
-def test_report_run_times():
-    """Not a check: prints the wall time of each real-engine run (pytest -s shows it)."""
-    for label, seconds in sorted(TIMINGS.items()):
-        print(f"lammps run {label}: {seconds:.2f} s")

@@ -23,20 +23,24 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import jinja2
 import numpy as np
 import pytest
+from case_runs import (
+    assert_meets_theory,
+    assert_within,
+    clamped_restitution_check,
+    run,
+    run_case,
+)
 from golden_compare import check_golden
 
-from comparisons.checks import Reference, Tolerance, compare
+from comparisons.checks import Reference, Tolerance
 from workbench import damping
 from workbench.cases import get_case
 from workbench.cases import theory as th
-from workbench.cases.base import contact_constants
 from workbench.engines import get_engine
 from workbench.engines.base import Unsupported
 from workbench.engines.liggghts import (
@@ -69,7 +73,6 @@ GOLDEN = Path(__file__).parent / "golden" / "liggghts"
 
 E, NU, R, RHO = 7.0e10, 0.28, 0.004, 2700.0
 MASS = 4.0 / 3.0 * math.pi * R**3 * RHO
-TIMINGS: dict[str, float] = {}
 #: The impact of the pure tests and of a golden input: 1 m/s along -z onto the plane z = 0 from
 #: a gap of R/1000, dt = t_c/200 and 1.6 t_c + gap/v of the elastic Hertz impact on a rigid wall
 #: (fixed numbers: the golden file holds them).
@@ -97,44 +100,6 @@ def pair():
                                             velocity_m_s=(-0.5, 0.0, 0.0))),
                     materials=materials(), contact=ContactLaw(), dt_s=DT_S,
                     duration_s=DURATION_S)
-
-
-# --- running ---------------------------------------------------------------------------------
-def run(engine, scenario, tmp_path, label):
-    """render, run, read and the sanity stage (the runner's steps), timed."""
-    bundle = engine.render(scenario)
-    t0 = time.perf_counter()
-    engine.run(bundle, tmp_path / label)
-    traj = check_trajectory(engine.read(tmp_path / label), tmp_path / label, scenario,
-                            engine.name)
-    TIMINGS[label] = time.perf_counter() - t0
-    print(f"[liggghts timing] {label}: {TIMINGS[label]:.3f} s")
-    return traj
-
-
-def run_case(engine, tmp_path, case_name, overrides, label):
-    """A case variant run as the runner runs it: its scenario, trajectory and observables."""
-    case = get_case(case_name)
-    params = case.resolve(overrides)
-    scenario = case.build(params)
-    traj = run(engine, scenario, tmp_path, label)
-    return SimpleNamespace(case=case, params=params, scenario=scenario, traj=traj,
-                           observed=case.observe(traj, scenario, params))
-
-
-def assert_within(case, params, observed, references, tighter=None):
-    """Each observed value against its reference within the case's tolerance, or the ``tighter``
-    one given for it (the runner's comparison, comparisons.checks.compare)."""
-    for name, reference in references.items():
-        tolerance = (tighter or {}).get(name) or case.tolerance_for(name, params)
-        _, rel_error, verdict, why = compare(observed[name], reference, tolerance)
-        print(f"{case.name} {name}: {observed[name]!r} vs {reference.value!r} ({rel_error:.2e})")
-        assert verdict == "pass", (name, why)
-
-
-def assert_meets_theory(r, tighter=None):
-    """The case run ``r`` against its case's theory (:func:`assert_within`)."""
-    assert_within(r.case, r.params, r.observed, r.case.theory(r.params), tighter)
 
 
 @pytest.fixture(scope="module")
@@ -523,22 +488,10 @@ def test_hooke_restitution_at_zero_gravity(real_engine, tmp_path, arm):
     assert_meets_theory(r)
 
 
-def clamped_restitution_check():
-    """restitution_drop in the set-up of docs/engines.md#clamped-restitution-check: R = 4 mm,
-    E = 70 GPa, nu = 0.28, e = 0.35 with the standard law and the force clamped, at zero gravity
-    from a gap of R/1000 at 1 m/s, dt = t_c/200 of the elastic impact."""
-    overrides = {"radius_m": R, "density_kg_m3": RHO, "youngs_modulus_Pa": E,
-                 "poisson_ratio": NU, "restitution": 0.35, "damping_law": "standard",
-                 "gravity_m_s2": 0.0, "drop_height_m": GAP, "velocity_m_s": 1.0}
-    c = contact_constants(get_case("restitution_drop").resolve(overrides), "sphere_wall")
-    elastic = th.hertz_impact(c.e_star, c.r_star, c.m_star, 1.0)
-    return {**overrides, "dt_s": elastic.contact_time_s / 200}
-
-
 @pytest.mark.engine
 def test_clamped_standard_matches_the_measured_reference_of_engines_md(real_engine, tmp_path):
     # docs/engines.md#clamped-restitution-check: measured 0.4333 against the theory's 0.4342
-    r = run_case(real_engine, tmp_path, "restitution_drop", clamped_restitution_check(),
+    r = run_case(real_engine, tmp_path, "restitution_drop", clamped_restitution_check(RHO),
                  "engines_doc_0.4333")
     assert r.case.theory(r.params)["restitution_measured"].value == pytest.approx(0.4342,
                                                                                 abs=1e-4)
