@@ -241,8 +241,9 @@ class BondArrays(NamedTuple):
     bending_moment: np.ndarray
 
 
-def _bond_arrays(system: System, position) -> tuple:
-    """(constants, state arrays, table) of the system's bonds (empty ones without bonds)."""
+def _bond_arrays(system: System, position, bond_state: BondState | None = None) -> tuple:
+    """(constants, state arrays, table) of the system's bonds (empty ones without bonds); the
+    state a copy of ``bond_state``, or the unloaded one at ``position``."""
     if system.bonds is None:
         empty = np.zeros(0)
         constants = BondConstants(np.zeros(0, np.int64), np.zeros(0, np.int64),
@@ -251,10 +252,8 @@ def _bond_arrays(system: System, position) -> tuple:
                            np.zeros((0, 3)))
         return constants, state, np.zeros((0, 6))
     constants = BondConstants(*(np.ascontiguousarray(field) for field in system.bonds))
-    initial = initial_bond_state(system.bonds, position)
-    state = BondArrays(initial.intact.copy(), initial.normal.copy(),
-                       initial.shear_force.copy(), initial.twisting_moment.copy(),
-                       initial.bending_moment.copy())
+    start = bond_state if bond_state is not None else initial_bond_state(system.bonds, position)
+    state = BondArrays(*(np.array(getattr(start, name)) for name in BondArrays._fields))
     return constants, state, np.zeros((constants.i.shape[0], 6))
 
 
@@ -382,11 +381,7 @@ def evaluate(
     half_spin = np.ascontiguousarray(spin, dtype=np.float64)
     motion = Motion(np.ascontiguousarray(position, dtype=np.float64), half, half_spin,
                     np.zeros_like(half), np.zeros_like(half_spin))
-    constants, state, table = _bond_arrays(system, motion.position)
-    if bond_state is not None:
-        state = BondArrays(bond_state.intact.copy(), bond_state.normal.copy(),
-                           bond_state.shear_force.copy(), bond_state.twisting_moment.copy(),
-                           bond_state.bending_moment.copy())
+    constants, state, table = _bond_arrays(system, motion.position, bond_state)
     loads_on = (force, torque, dashpot, reported, sums)
     k.contact_forces(_candidates(neighbours, system), _bodies(system), system.law, motion,
                      False, float(dt), history.rows, history.touching, state.intact, loads_on,

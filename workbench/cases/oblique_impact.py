@@ -303,10 +303,13 @@ class ObliqueImpact(Case):
         lateral = p["tangential_velocity_m_s"] * impact.contact_time_s
         return lateral * lateral / (p["radius_m"] * impact.max_overlap_m)
 
-    def sliding(self, p: Mapping[str, Any]) -> SlidingImpact:
+    def sliding(self, p: Mapping[str, Any], normal: Mapping[str, Reference] | None = None
+                ) -> SlidingImpact:
         """The impulse solution for these (resolved) parameters, e the normal reference's
-        (the damping law's where that reference is not valid)."""
-        normal = impact_references(p, p["geometry"], self._normal_speed(p))
+        (the damping law's where that reference is not valid); ``normal``: the normal impact's
+        references (:func:`impact_references`) where the caller has them."""
+        if normal is None:
+            normal = impact_references(p, p["geometry"], self._normal_speed(p))
         rebound = normal["rebound_ratio"]
         e = rebound.value if rebound.valid else expected_restitution(p)
         v_n = p["normal_velocity_m_s"]
@@ -332,7 +335,7 @@ class ObliqueImpact(Case):
         rebound = normal["rebound_ratio"]
         e = rebound.value if rebound.valid else expected_restitution(p)
         v_n, v_t = p["normal_velocity_m_s"], p["tangential_velocity_m_s"]
-        s = self.sliding(p)
+        s = self.sliding(p, normal)
         if p["tension_at_separation"] and p["restitution"] < 1.0:
             why = ("with tension allowed the dashpot pulls at the end of the contact, where the "
                    "friction limit (μ|F_n| or μ max(F_n, 0)) is each engine's choice: the "
