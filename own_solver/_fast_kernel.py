@@ -130,13 +130,15 @@ COMPILED_LAWS = (
     elementwise.safe_divisor,
     geometry.dot, geometry.cross, geometry.add, geometry.subtract, geometry.scale,
     geometry.norm, geometry.divide, geometry.tangential_part, geometry.contact_point_velocity,
-    geometry.rotate_with_contact, geometry.sphere_pair, geometry.sphere_wall,
+    geometry.rotate_with_contact, geometry.project_keeping_length, geometry.rotate_small_angle,
+    geometry.sphere_pair, geometry.sphere_wall,
     materials.effective_radius, materials.effective_mass, materials.effective_modulus,
     damping.hooke_damping_coefficient, damping.hertz_damping_coefficient,
     normal.hooke_force, normal.hooke_energy, normal.hertz_force, normal.hertz_energy,
     normal.hertz_tangent_stiffness, normal.normal_spring, normal.normal_dashpot_coefficient,
     normal.onset_exponent, normal.dashpot_onset_weight, normal.normal_contact_force,
-    tangential.mindlin_stiffness, tangential.rescale_on_shrinking, tangential.carry_spring,
+    tangential.mindlin_stiffness, tangential.rescale_spring, tangential.carry_frame,
+    tangential.carry_spring, tangential.contact_levers,
     tangential.coulomb_spring, tangential.spring_energy,
     rolling.rolling_stiffness, rolling.rolling_moment_cap,
     contact.contact_response, contact.contact_loads,
@@ -155,6 +157,7 @@ _compile_laws()
 
 contact_response = contact.contact_response
 contact_loads = contact.contact_loads
+contact_levers = tangential.contact_levers
 sphere_pair, sphere_wall, dot = geometry.sphere_pair, geometry.sphere_wall, geometry.dot
 effective_radius, effective_mass = materials.effective_radius, materials.effective_mass
 effective_modulus = materials.effective_modulus
@@ -309,14 +312,15 @@ def contact_forces(candidates, bodies, law, motion, derived, dt, history, touchi
                                 bodies.true_inverse_mass[p])
         e_star = effective_modulus(bodies.normal_compliance[i], bodies.normal_compliance[p])
         g_star = effective_modulus(bodies.shear_compliance[i], bodies.shear_compliance[p])
-        lever_i = radius[i] - 0.5 * overlap
         velocity_i, spin_i = _half_step(motion, i, derived, dt)
         if sphere:
-            lever_p = radius[p] - 0.5 * overlap
+            radius_p = radius[p]
             velocity_p, spin_p = _half_step(motion, p, derived, dt)
         else:
-            lever_p = 0.0
+            radius_p = 0.0
             velocity_p = spin_p = still
+        lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius[i], radius_p,
+                                                        overlap)
         if found:
             previous_normal = _row(history, c)
             previous_spring = (history[c, H_FORCE], history[c, H_FORCE + 1],
@@ -353,7 +357,7 @@ def contact_forces(candidates, bodies, law, motion, derived, dt, history, touchi
         history[c, H_R_ENERGY] = r.rolling_energy
         # -------------------------------------------- sums onto the spheres (contact_loads)
         on_p, on_i, torque_p = contact_loads(r.normal_force, r.tangential_force, r.rolling_moment,
-                                             normal, lever_i, lever_p)
+                                             normal, arm_i, arm_p)
         _subtract_row(force, i, on_p)
         _add_to_row(torque, i, 0, on_i)
         if sphere:
@@ -363,9 +367,9 @@ def contact_forces(candidates, bodies, law, motion, derived, dt, history, touchi
         # contact's tangential dashpot in 6-11 (interactions: the "contact_damping" and
         # "friction" dashpots)
         d_p, d_i, d_torque_p = contact_loads(r.normal_dashpot, r.sticking_dashpot, still, normal,
-                                             lever_i, lever_p)
-        s_p, s_i, s_torque_p = contact_loads(0.0, r.sliding_dashpot, still, normal, lever_i,
-                                             lever_p)
+                                             arm_i, arm_p)
+        s_p, s_i, s_torque_p = contact_loads(0.0, r.sliding_dashpot, still, normal, arm_i,
+                                             arm_p)
         _subtract_from_row(dashpot, i, 0, d_p)
         _add_to_row(dashpot, i, 3, d_i)
         _subtract_from_row(dashpot, i, 6, s_p)
@@ -381,7 +385,7 @@ def contact_forces(candidates, bodies, law, motion, derived, dt, history, touchi
             fn_out[c] = r.reported_normal_force
             ft_out[c] = geometry.norm(r.reported_tangential_force)
             shown = contact_loads(r.reported_normal_force, r.reported_tangential_force, still,
-                                  normal, lever_i, lever_p)[0]
+                                  normal, arm_i, arm_p)[0]
             _subtract_row(reported, i, shown)
             if sphere:
                 _add_to_row(reported, p, 0, shown)

@@ -8,8 +8,9 @@ It calls the law modules in the lecture's order:
 1. normal (:mod:`own_solver.normal`): the Hooke or Hertz spring, the dashpot from ζ
    (:mod:`own_solver.damping`), the onset weight of a crossing step, the clamp;
 2. tangential (:mod:`own_solver.tangential`): Mindlin k_t, the stored spring carried into the
-   new frame and rescaled, loaded by the contact point's displacement, the dashpot, the
-   Coulomb cap μ f_n;
+   new frame and to the new k_t by the history (displacement or force, rescaled or not),
+   loaded by the contact point's displacement, the dashpot, the Coulomb cap μ f_n by the rule
+   (own's, or the engine's it emulates, with that engine's lever arms);
 3. rolling (:mod:`own_solver.rolling`): the EPSD spring k_r = k_t R*² on the relative rolling
    rotation, capped at μ_r R* f_n.
 
@@ -27,6 +28,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import numpy as np
+
 from .elementwise import positive, select
 from .geometry import add, contact_point_velocity, cross, dot, scale, subtract, tangential_part
 from .normal import (
@@ -37,7 +40,12 @@ from .normal import (
     onset_exponent,
 )
 from .rolling import rolling_moment_cap, rolling_stiffness
-from .tangential import carry_spring, coulomb_spring, mindlin_stiffness, spring_energy
+from .tangential import (
+    carry_spring,
+    coulomb_spring,
+    mindlin_stiffness,
+    spring_energy,
+)
 
 
 class LawConstants(NamedTuple):
@@ -51,6 +59,13 @@ class LawConstants(NamedTuple):
     rolling_friction: float
     tension: bool
     tangential_damping: bool
+    # the tangential rule (own_solver.tangential: history_powers, rule_codes)
+    grow_power: float
+    shrink_power: float
+    cap_rule: int
+    frame_rule: int
+    lever_rule: int
+    sampled: bool  # friction_limit "sampled": μ|F_n| and the crossing step's dashpots unweighted
 
 
 class ContactResponse(NamedTuple):
@@ -112,14 +127,25 @@ def contact_response(law: LawConstants, dt, overlap, normal, radius, mass, modul
     t_energy = rescale_loss = slip_loss = 0.0 * overlap
     if law.friction > 0.0:
         carried, rescale_loss = carry_spring(previous_spring, previous_normal, normal, twist,
-                                             previous_stiffness, k_t)
+                                             previous_stiffness, k_t, law.frame_rule,
+                                             law.grow_power, law.shrink_power)
         velocity = tangential_part(relative, normal)
         increment = scale(velocity, dt)
         dashpot = zero
         if law.tangential_damping:
             dashpot = scale(velocity, -normal_dashpot_coefficient(law.hooke, law.zeta, k_t, mass))
+        # own_solver integrates the crossing step's dashpots with the onset weight; the engines
+        # sample them as they are, and under LAMMPS's cap that sample is written into the
+        # spring: the "sampled" limit takes the unweighted normal force and dashpot
+        weight = onset
+        limit = pressing
+        limit_reported = positive(reported)
+        if law.sampled:
+            weight = 1.0
+            limit = limit_reported = np.abs(reported)
         tangential, spring, share, slipping, slip_loss = coulomb_spring(
-            carried, k_t, increment, scale(dashpot, onset), law.friction * pressing)
+            carried, k_t, increment, scale(dashpot, weight), law.friction * limit,
+            law.cap_rule)
         sticking = (select(slipping, 0.0, share[0]), select(slipping, 0.0, share[1]),
                     select(slipping, 0.0, share[2]))
         sliding = (select(slipping, share[0], 0.0), select(slipping, share[1], 0.0),
@@ -127,7 +153,7 @@ def contact_response(law: LawConstants, dt, overlap, normal, radius, mass, modul
         reported_tangential = tangential
         if report:
             reported_tangential = coulomb_spring(carried, k_t, increment, dashpot,
-                                                 law.friction * positive(reported))[0]
+                                                 law.friction * limit_reported, law.cap_rule)[0]
         t_energy = spring_energy(spring, k_t)
     # ---------------------------------------------------------------- rolling
     moment = zero

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .elementwise import safe_divisor
+
 
 def columns(array):
     """An (M, 3) array (or a 3-vector) as the triple of its columns."""
@@ -120,3 +122,19 @@ def rotate_with_contact(vector, previous_normal, normal, twist_angle):
                rotated[1] * cos_t + swirl[1] * sin_t + normal[1] * lift,
                rotated[2] * cos_t + swirl[2] * sin_t + normal[2] * lift)
     return tangential_part(twisted, normal)
+
+
+def project_keeping_length(vector, normal):
+    """The vector projected onto the tangent plane of n and scaled back to its length (the frame
+    update of LAMMPS's granular history; zero if nothing is left in the plane)."""
+    projected = tangential_part(vector, normal)
+    kept = np.sqrt(dot(vector, vector))
+    left = np.sqrt(dot(projected, projected))
+    return scale(projected, kept / safe_divisor(left))
+
+
+def rotate_small_angle(vector, previous_normal, normal, twist_angle):
+    """YADE's ScGeom::rotate: v ← v − v × (n_old × n), then v ← v − v × (θ_twist n_old), the
+    first-order rotation, which neither keeps the length nor re-projects onto the plane."""
+    tilted = subtract(vector, cross(vector, cross(previous_normal, normal)))
+    return subtract(tilted, cross(tilted, scale(previous_normal, twist_angle)))

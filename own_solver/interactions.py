@@ -24,6 +24,7 @@ from .geometry import columns, norm, rows, sphere_pair, sphere_wall
 from .materials import effective_mass, effective_modulus, effective_radius
 from .neighbours import NeighbourList, match_keys
 from .system import System
+from .tangential import contact_levers
 
 
 @dataclass(frozen=True)
@@ -139,8 +140,10 @@ class Pairs:
     mass: np.ndarray  # m*
     modulus: np.ndarray  # E*
     shear: np.ndarray  # G*
-    lever_i: np.ndarray  # contact point from the centres
+    lever_i: np.ndarray  # levers of the contact point's velocity (tangential.contact_levers)
     lever_p: np.ndarray
+    torque_lever_i: np.ndarray  # and of the torques
+    torque_lever_p: np.ndarray
     velocity_i: np.ndarray  # (M, 3) half-step velocities and spins of i and the partner
     spin_i: np.ndarray
     velocity_p: np.ndarray  # (walls: 0)
@@ -220,12 +223,11 @@ def live_pairs(
     gap, touching = gap_all[sel], touching_all[sel]
     overlap = np.where(touching, -gap, 0.0)
     on_sphere = p < n
-    # the contact point is the middle of the overlap: lever arms R_i − δ/2 and R_p − δ/2
-    # (walls do not turn, so their lever is irrelevant: 0)
-    lever_i = system.radius[i] - 0.5 * overlap
-    lever_p = np.where(
-        on_sphere, system.body_radius[np.where(on_sphere, p, 0)] - 0.5 * overlap, 0.0
-    )
+    # the levers of the contact point by the tangential rule (walls do not turn: 0)
+    levers = contact_levers(system.law.lever_rule, system.radius[i],
+                            np.where(on_sphere, system.body_radius[np.where(on_sphere, p, 0)],
+                                     0.0), overlap)
+    lever_i, lever_p, torque_lever_i, torque_lever_p = np.broadcast_arrays(*levers)
     zeros = np.zeros((system.n_walls, 3))
     v_half, w_half = (np.concatenate([v, zeros]) for v in velocities)
     return Pairs(
@@ -252,6 +254,8 @@ def live_pairs(
         shear=effective_modulus(system.body_shear_compliance[i], system.body_shear_compliance[p]),
         lever_i=lever_i,
         lever_p=lever_p,
+        torque_lever_i=torque_lever_i,
+        torque_lever_p=torque_lever_p,
         velocity_i=v_half[i],
         spin_i=w_half[i],
         velocity_p=v_half[p],
@@ -328,7 +332,7 @@ def contact_forces(
     on_sphere = pairs.partner < n
     unit = pairs.normal
     i, partner = pairs.i, pairs.partner[on_sphere]
-    lever_i, lever_p = pairs.lever_i, pairs.lever_p
+    lever_i, lever_p = pairs.torque_lever_i, pairs.torque_lever_p
 
     def summed(normal_force, tangential, moment):
         """(force, torque) on the spheres of per-contact loads (contact.contact_loads)."""

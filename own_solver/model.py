@@ -16,6 +16,15 @@ import numpy as np
 
 from .damping import damping_law_conflict
 from .errors import ModelError
+from .tangential import (
+    CAP_RULES,
+    DEFAULT_RULE,
+    DEFAULT_TANGENTIAL_HISTORY,
+    FRAME_RULES,
+    FRICTION_LIMITS,
+    LEVER_RULES,
+    TANGENTIAL_HISTORIES,
+)
 
 NORMAL_MODELS = ("hertz", "hooke")
 DAMPING_LAWS = ("clamp_corrected", "standard")
@@ -279,6 +288,10 @@ class ContactLaw:
     damping through ``damping_law`` (see :mod:`own_solver.damping`); ``tension_at_separation``
     False clamps the normal contact force at >= 0. ``clamp_corrected`` needs the clamp.
     friction μ caps |f_t| <= μ f_n; rolling_friction μ_r caps |M_r| <= μ_r R* f_n.
+    tangential_history (how the tangential spring remembers), tangential_cap, tangential_frame,
+    tangential_levers and friction_limit (the mechanics of the cap, frame update and lever arms:
+    own_solver's own by default, or those of an engine it emulates) are described in
+    :mod:`own_solver.tangential`.
     """
 
     normal_model: str = "hertz"
@@ -290,9 +303,21 @@ class ContactLaw:
     tension_at_separation: bool = False
     damping_law: str = "clamp_corrected"
     tangential_damping: bool = True
+    tangential_history: str = DEFAULT_TANGENTIAL_HISTORY
+    tangential_cap: str = DEFAULT_RULE.cap
+    tangential_frame: str = DEFAULT_RULE.frame
+    tangential_levers: str = DEFAULT_RULE.levers
+    friction_limit: str = DEFAULT_RULE.limit
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        for name, allowed in (("tangential_history", TANGENTIAL_HISTORIES),
+                              ("tangential_cap", CAP_RULES), ("tangential_frame", FRAME_RULES),
+                              ("tangential_levers", LEVER_RULES),
+                              ("friction_limit", FRICTION_LIMITS)):
+            if getattr(self, name) not in allowed:
+                raise ModelError(f"contact.{name}", getattr(self, name),
+                                 f"must be one of {allowed}")
         if self.normal_model not in NORMAL_MODELS:
             raise ModelError(
                 "contact.normal_model", self.normal_model, f"must be one of {NORMAL_MODELS}"

@@ -18,6 +18,7 @@ from .damping import damping_ratio
 from .loads import LoadTable, load_table
 from .materials import normal_compliance, shear_compliance, sphere_inertia, sphere_mass
 from .neighbours import pair_key
+from .tangential import CAP_RULES, FRAME_RULES, LEVER_RULES, history_powers
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,12 @@ def build_system(model) -> System:
             rolling_friction=float(contact.rolling_friction),
             tension=bool(contact.tension_at_separation),
             tangential_damping=bool(contact.tangential_damping),
+            grow_power=history_powers(contact.tangential_history)[0],
+            shrink_power=history_powers(contact.tangential_history)[1],
+            cap_rule=CAP_RULES.index(contact.tangential_cap),
+            frame_rule=FRAME_RULES.index(contact.tangential_frame),
+            lever_rule=LEVER_RULES.index(contact.tangential_levers),
+            sampled=contact.friction_limit == "sampled",
         ),
         capillary=capillary,
         rupture_distance=0.0

@@ -18,6 +18,7 @@ from own_solver import strict_json
 from own_solver.damping import damping_law_conflict
 from own_solver.loads import piecewise_linear
 from own_solver.materials import sphere_inertia, sphere_mass
+from own_solver.tangential import DEFAULT_RULE, TANGENTIAL_HISTORIES, TangentialRule
 
 from .errors import InputError
 
@@ -30,6 +31,8 @@ NORMAL_MODELS = ("hertz", "hooke")
 #: More steps than any engine can run in a session: a scenario beyond it is bad input.
 MAX_STEPS = 1e10
 DAMPING_LAWS = ("standard", "clamp_corrected")
+#: ``native``: each engine keeps its own tangential spring (own_solver: its default rule)
+TANGENTIAL_HISTORY_CHOICES = ("native", *TANGENTIAL_HISTORIES)
 
 
 def _vector(name: str, value: Sequence[float]) -> Vector:
@@ -145,6 +148,19 @@ class Wall:
         object.__setattr__(self, "normal", _unit(f"wall {self.id}: normal", self.normal))
 
 
+def tangential_law_problem(rule: str, history: str, normal_model: str) -> None:
+    """Raise InputError for a tangential history no engine's code has (the rule's name, an
+    engine's, is checked by the case against the registry and by the engines)."""
+    if not isinstance(rule, str) or not rule:
+        raise InputError("tangential_rule", rule, "native or an engine's name")
+    if history not in TANGENTIAL_HISTORY_CHOICES:
+        raise InputError("tangential_history", history, f"one of {TANGENTIAL_HISTORY_CHOICES}")
+    if normal_model == "hooke" and history.endswith("_rescaled"):
+        raise InputError("tangential_history", history, "native, displacement or force with "
+                         "normal_model=hooke", "the _rescaled histories follow the Hertz "
+                         "contact radius; a linear spring's k_t is constant")
+
+
 @dataclass(frozen=True)
 class ContactLaw:
     """The particle contact law, the same for sphere–sphere and sphere–wall contacts.
@@ -164,8 +180,12 @@ class ContactLaw:
     damping_law: Literal["standard", "clamp_corrected"] = "clamp_corrected"
     normal_stiffness_N_m: float | None = None
     tangential_damping: bool = True
+    tangential_history: str = "native"
+    tangential_rule: str = "native"
 
     def __post_init__(self) -> None:
+        tangential_law_problem(self.tangential_rule, self.tangential_history,
+                               self.normal_model)
         if self.normal_model not in NORMAL_MODELS:
             raise InputError("normal_model", self.normal_model, f"one of {NORMAL_MODELS}")
         if self.damping_law not in DAMPING_LAWS:
@@ -397,9 +417,11 @@ def _decode(obj: Any) -> Any:
     return strict_json.decode(obj)
 
 
-def to_model(scenario: Scenario) -> dem.Model:
+def to_model(scenario: Scenario, rule: TangentialRule = DEFAULT_RULE) -> dem.Model:
     """Translate the engine-neutral scenario into own_solver's structure-of-arrays model (the
-    physics core: the critical time step and the own engine both work on it)."""
+    physics core: the critical time step and the own engine both work on it), its tangential
+    spring following ``rule`` (own_solver's own, or the one an engine adapter declares) with
+    the scenario's history (``native``: the rule's)."""
     import numpy as np
 
     import own_solver as dem
@@ -423,12 +445,16 @@ def to_model(scenario: Scenario) -> dem.Model:
     walls = tuple(dem.Wall(point_m=w.point_m, normal=w.normal, material=index[w.material])
                   for w in scenario.walls)
     law = scenario.contact
+    history = (rule.native_history if law.tangential_history == "native"
+               else law.tangential_history)
     contact = dem.ContactLaw(
         normal_model=law.normal_model, normal_stiffness_N_m=law.normal_stiffness_N_m,
         tangential_stiffness_N_m=None, restitution=law.restitution, friction=law.friction,
         rolling_friction=law.rolling_friction,
         tension_at_separation=law.tension_at_separation, damping_law=law.damping_law,
-        tangential_damping=law.tangential_damping)
+        tangential_damping=law.tangential_damping, tangential_history=history,
+        tangential_cap=rule.cap, tangential_frame=rule.frame, tangential_levers=rule.levers,
+        friction_limit=rule.limit)
     row = {s.id: k for k, s in enumerate(spheres)}
     bonds = None
     if scenario.bonds:

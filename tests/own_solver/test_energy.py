@@ -59,11 +59,19 @@ def test_kinetic_energy_survives_an_elastic_frictionless_impact_at_dt_tc_over_20
     assert (energy.dissipated_J == 0).all()
 
 
-def damped_frictional_model(normal_model):
+#: the mechanics of LIGGGHTS's tangential rule (workbench.engines.liggghts), whose levers are
+#: own_solver's (the LAMMPS and YADE levers do work no ledger entry holds: docstring below)
+SPRING_CAP = {"tangential_cap": "spring", "tangential_frame": "project",
+              "friction_limit": "sampled"}
+
+
+def damped_frictional_model(normal_model, history="displacement", rule=None):
     """Three spheres thrown, spinning, into a corner (a floor and a tilted wall of the spheres'
     own material): gravity, damping from e = 0.5, friction, rolling friction and a little
     viscous global damping."""
     contact = dem.ContactLaw(
+        tangential_history=history,
+        **(rule or {}),
         normal_model=normal_model,
         normal_stiffness_N_m=2.0e3 if normal_model == "hooke" else None,
         restitution=0.5,
@@ -89,9 +97,20 @@ def damped_frictional_model(normal_model):
     )
 
 
-@pytest.mark.parametrize("normal_model", ["hertz", "hooke"])
-def test_ledger_balances_to_a_thousandth_of_the_total_at_every_output_step(normal_model, measured):
-    result = dem.run(damped_frictional_model(normal_model), 2.0e-5, 0.2, output_every=10)
+@pytest.mark.parametrize(("normal_model", "history", "rule"), [
+    ("hertz", "displacement", None), ("hertz", "force_rescaled", None),
+    ("hertz", "force", None), ("hertz", "displacement_rescaled", None),
+    ("hertz", "displacement", SPRING_CAP), ("hooke", "displacement", None)])
+def test_ledger_balances_to_a_thousandth_of_the_total_at_every_output_step(
+        normal_model, history, rule, measured):
+    """Every tangential history's energy is booked. On a Hertz contact only ``force_rescaled``
+    is passive: a displacement spring (f = k_t(δ) ξ) gains energy as k_t grows, a force kept
+    while k_t shrinks (``force``) releases some, and the ledger shows the gain as negative
+    friction loss (own_solver.tangential.rescale_spring). (The LAMMPS and YADE rules turn the
+    contact point with other levers than they apply the torque at, work no ledger entry holds:
+    they are left out.)"""
+    result = dem.run(damped_frictional_model(normal_model, history, rule), 2.0e-5, 0.2,
+                     output_every=10)
     energy = result.energy
     # potential energy is measured from the floor, so the total is positive
     total = (
@@ -101,10 +120,12 @@ def test_ledger_balances_to_a_thousandth_of_the_total_at_every_output_step(norma
     measured("max |balance error| / total", worst / total, 0.0)
     assert worst < 1e-3 * total
     # every mechanism was active and dissipated (never created) energy
+    creates = normal_model == "hertz" and history != "force_rescaled"
     for name in ("contact_damping", "friction", "rolling", "global_damping"):
         column = energy[f"dissipated_{name}_J"]
         assert column.iloc[-1] > 1e-4 * total, name
-        assert (np.diff(column) >= -1e-12 * total).all(), name
+        falls = (np.diff(column) < -1e-12 * total).any()
+        assert falls == (creates and name == "friction"), name
     assert energy.dissipated_J.iloc[-1] > 0.5 * total
     # the totals are the sums of their parts
     np.testing.assert_allclose(

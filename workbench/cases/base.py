@@ -26,8 +26,15 @@ from own_solver.damping import damping_law_conflict, half_step_restitution_error
 from own_solver.normal import hertz_tangent_stiffness, normal_spring
 
 from .. import damping, timestep
+from ..engines import ENGINE_NAMES
 from ..errors import InputError
-from ..scenario import ContactLaw, Material, Scenario
+from ..scenario import (
+    TANGENTIAL_HISTORY_CHOICES,
+    ContactLaw,
+    Material,
+    Scenario,
+    tangential_law_problem,
+)
 from ..trajectory import Trajectory
 from . import theory as th
 
@@ -202,6 +209,15 @@ def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
         _p("damping_law", "clamp_corrected", "", "how the damping follows from e: standard "
            "ln-e law, or the zeta* that makes a clamped contact rebound with exactly e",
            kind="choice", choices=("standard", "clamp_corrected")),
+        _p("tangential_damping", True, "", "the tangential dashpot (same zeta as the normal "
+           "one, with k_t) on or off", kind="bool"),
+        _p("tangential_history", "native", "", "how the tangential spring remembers: the "
+           "accumulated displacement or the force, each optionally rescaled on unloading "
+           "(native: each engine's own)", kind="choice", choices=TANGENTIAL_HISTORY_CHOICES),
+        _p("tangential_rule", "native", "", "whose Coulomb cap and frame update the tangential "
+           "spring follows: own_solver's, or the engine it emulates (only own runs another "
+           "engine's; native: each engine's own)", kind="choice",
+           choices=("native", *ENGINE_NAMES)),
         _p("dt_s", None, "s", "time step (auto: the case's choice, >= 100 steps per contact)",
            low=0.0, low_open=True, optional=True),
         _p("dt_fraction", None, "1", "time step as a fraction of the critical step dt_crit",
@@ -298,6 +314,7 @@ class Case:
             raise InputError("normal_stiffness_N_m", p["normal_stiffness_N_m"],
                              "auto unless normal_model=hooke (Hertz derives its stiffness from "
                              "the moduli)", "set normal_model=hooke to use a linear spring")
+        tangential_law_problem(p["tangential_rule"], p["tangential_history"], p["normal_model"])
         conflict = damping_law_conflict(p["damping_law"], p["tension_at_separation"])
         if conflict:
             raise InputError("tension_at_separation", True,
@@ -579,7 +596,10 @@ def contact_law(p: Mapping[str, Any]) -> ContactLaw:
                       friction=p["friction"], rolling_friction=p["rolling_friction"],
                       tension_at_separation=p["tension_at_separation"],
                       damping_law=p["damping_law"],
-                      normal_stiffness_N_m=p["normal_stiffness_N_m"])
+                      normal_stiffness_N_m=p["normal_stiffness_N_m"],
+                      tangential_damping=p["tangential_damping"],
+                      tangential_history=p["tangential_history"],
+                      tangential_rule=p["tangential_rule"])
 
 
 def sphere_mass(p: Mapping[str, Any]) -> float:

@@ -35,7 +35,9 @@ from comparisons import observables as obs
 from comparisons.checks import Reference
 from comparisons.declarations import Notes
 from own_solver.materials import sphere_inertia
+from own_solver.tangential import DEFAULT_RULE
 
+from ..engines import ENGINE_NAMES, get_engine
 from ..scenario import Scenario, Sphere, Wall
 from ..trajectory import Trajectory
 from .base import (
@@ -175,17 +177,27 @@ class ObliqueImpact(Case):
         "contact_tangential_restitution": "v_c = 0 (undefined), or no complete contact in the "
                                           "run",
     }
-    teaching_variants = (
-        {"geometry": "sphere_sphere"},
-        {"angular_velocity_rad_s": "-1200.0"},
-    )
+    @property
+    def teaching_variants(self):
+        """The mirrored pair, a back-spin, and Test 4 at 5° (stick) with own_solver under each
+        engine's tangential rule beside that engine (the engines whose rule is not own's)."""
+        stick = {"normal_velocity_m_s": _component(TEST4_SPEED * math.cos(math.radians(5))),
+                 "tangential_velocity_m_s": _component(TEST4_SPEED
+                                                       * math.sin(math.radians(5)))}
+        emulated = [name for name in ENGINE_NAMES
+                    if get_engine(name).tangential_rule != DEFAULT_RULE]
+        return ({"geometry": "sphere_sphere"}, {"angular_velocity_rad_s": "-1200.0"},
+                *({**stick, "tangential_rule": name} for name in emulated))
     notes = Notes(
         physics="A sphere strikes a wall obliquely. Friction acts against the slip of the "
                 "contact point v_c = v_t − R ω: it slows the centre and spins the sphere up. If "
                 "the slip lasts through the whole contact (gross sliding), rigid-body impulses "
                 "give the rebound exactly, whatever the tangential spring; at small incidence "
                 "the contact point sticks and the rebound depends on each engine's tangential "
-                "history rule, so the engines are compared with each other.",
+                "rule, so the engines are compared with each other. The variants with "
+                "tangential_rule=ENGINE run own_solver under that engine's rule (its history, "
+                "Coulomb cap and lever arms) beside the engine: where they agree, the rule is "
+                "what makes that engine differ from the others (docs/engines.md#tangential-rules).",
         formula="gross sliding while |v_c| ≥ 3.5 μ (1+e) v_n;  v_t′ = v_t − s μ (1+e) v_n,  "
                 "ω′ = ω + s 2.5 μ (1+e) v_n / R,  s = sign(v_c)  (Maw, Barber & Fawcett 1976)")
 
@@ -336,18 +348,25 @@ class ObliqueImpact(Case):
         e = rebound.value if rebound.valid else expected_restitution(p)
         v_n, v_t = p["normal_velocity_m_s"], p["tangential_velocity_m_s"]
         s = self.sliding(p, normal)
+        # without a closed form, engines are compared with each other only when they run one
+        # tangential rule: own_solver under an engine's, beside that engine
+        same_rule = p["tangential_rule"] != "native"
+        kind = "theory:none" if same_rule else "theory"
+        between = ("; compared between the engines that run this rule" if same_rule else
+                   "; each engine runs its own rule (set tangential_rule=ENGINE to compare "
+                   "own_solver under that engine's rule with it)")
         if p["tension_at_separation"] and p["restitution"] < 1.0:
             why = ("with tension allowed the dashpot pulls at the end of the contact, where the "
                    "friction limit (μ|F_n| or μ max(F_n, 0)) is each engine's choice: the "
                    "impulse solution's J_t = μ J_n does not hold (own, which takes μ|F_n|: "
-                   "J_t = 1.023 μ J_n at e = 0.57); compared between engines")
-            return {**refs, **{k: Reference(math.nan, valid=False, reason=why)
+                   "J_t = 1.023 μ J_n at e = 0.57)" + between)
+            return {**refs, **{k: Reference(math.nan, kind=kind, valid=False, reason=why)
                                for k in TANGENTIAL}}
         if s.sliding_ratio < 1.0:
             why = (f"the contact point sticks before the contact ends (sliding ratio "
                    f"|v_c| / (3.5 μ (1+e) v_n) = {s.sliding_ratio:.3g} < 1): the rebound "
-                   "depends on the tangential history rule; compared between engines")
-            return {**refs, **{k: Reference(math.nan, valid=False, reason=why)
+                   "depends on the tangential rule" + between)
+            return {**refs, **{k: Reference(math.nan, kind=kind, valid=False, reason=why)
                                for k in TANGENTIAL}}
         v_c = v_t - p["radius_m"] * p["angular_velocity_rad_s"]
         undefined = "undefined for a zero incoming value"

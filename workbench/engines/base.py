@@ -33,6 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from own_solver.tangential import DEFAULT_RULE, TangentialRule
+
 from ..digest import files_identity
 from ..errors import EngineRunError, EngineUnavailable, ParseError
 from ..profile import Profile
@@ -139,6 +141,13 @@ class Engine:
     models: Mapping[str, ModelChoice] = {}
     #: The engine can run one scenario on several MPI ranks (``mpi_launcher``).
     mpi: bool = False
+    #: How the engine keeps its tangential spring (own_solver emulates it on request:
+    #: ``tangential_rule=NAME``), and where its code fixes that (the reason of an unsupported
+    #: history; docs/engines.md#tangential-rules).
+    tangential_rule: TangentialRule = DEFAULT_RULE
+    tangential_source: str = ""
+    #: the name as the engine's users write it (LIGGGHTS)
+    display_name: str = ""
 
     def __init__(self, profile: Profile | None = None) -> None:
         self.profile = profile or Profile(self.name)
@@ -315,6 +324,28 @@ class Engine:
         if not path.exists():
             raise ParseError(f"{SCENARIO_FILE} missing from the run directory", run_dir=workdir)
         return Scenario.from_json(path.read_text())
+
+
+def history_of(rule: TangentialRule, history: str, label: str, source: str) -> str:
+    """``history`` with ``native`` resolved by the rule, or :class:`Unsupported` if the code
+    whose rule it is (``label``; ``source``: where it fixes that) lacks it."""
+    resolved = rule.native_history if history == "native" else history
+    if resolved not in rule.histories:
+        raise Unsupported(f"tangential_history={resolved}: {label} keeps the tangential spring "
+                          f"only as {' or '.join(rule.histories)} ({source})")
+    return resolved
+
+
+def engine_tangential_history(scenario: Scenario, engine: type[Engine]) -> str:
+    """The tangential history ``engine`` runs for the scenario (``native``: its own), or
+    :class:`Unsupported` with the reason: another engine's rule (only own_solver emulates
+    those) or a history the engine's code lacks (docs/engines.md#tangential-rules)."""
+    law = scenario.contact
+    if law.tangential_rule not in ("native", engine.name):
+        raise Unsupported(f"tangential_rule={law.tangential_rule}: {engine.display_name} runs "
+                          "its own tangential rule; only own_solver emulates another engine's")
+    return history_of(engine.tangential_rule, law.tangential_history, engine.display_name,
+                      engine.tangential_source)
 
 
 def scenario_file(scenario: Scenario) -> dict[str, str]:

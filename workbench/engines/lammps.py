@@ -16,7 +16,9 @@ How the Scenario maps onto LAMMPS (units si; every number LAMMPS is given is in 
   that material (pair_coeff I J and every wall fix alike). For a contact of materials 1, 2 the
   adapter gives the "same-material partner" (E_x, nu_x) that reproduces both the true E* and the
   true G* exactly (:func:`partner_material`, docs/engines.md#lammps-wall-materials).
-* Tangential: Hertz -> ``mindlin NULL``; Hooke -> ``linear_history k_n`` (k_t = k_n). LAMMPS's
+* Tangential: Hertz -> ``mindlin NULL`` by ``tangential_history`` (native and displacement:
+  ``mindlin``; force: ``mindlin/force``; the ``_rescaled`` ones ``mindlin_rescale``,
+  ``mindlin_rescale/force``); Hooke -> ``linear_history k_n`` (k_t = k_n). LAMMPS's
   tangential damping is x_gamma_t times the normal damping coefficient; the workbench means the
   same zeta with k_t, so x_gamma_t = sqrt(k_t/S_n) = 2 sqrt(G*/E*) for Hertz and 1 for Hooke; 0
   when ``tangential_damping`` is false (docs/engines.md#lammps-tangential-and-rolling-models).
@@ -61,7 +63,7 @@ import pandas as pd
 from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
-from own_solver.tangential import mindlin_stiffness
+from own_solver.tangential import TangentialRule, mindlin_stiffness
 
 from .. import damping
 from ..errors import InputError, ParseError, UnstableRun
@@ -75,6 +77,7 @@ from .base import (
     Plan,
     Support,
     Unsupported,
+    engine_tangential_history,
     scenario_file,
 )
 from .logs import stepping_time_from_log
@@ -184,6 +187,7 @@ class ContactModel:
     g_eff: float
     normal_stiffness: float | None  # Hooke k_n, k_t
     tangential_stiffness: float | None
+    tangential: str  # the tangential model word: mindlin[_rescale][/force] or linear_history
     x_gamma_t: float
     rolling: tuple[float, float, float] | None  # rolling sds k_roll gamma_roll mu_roll
 
@@ -279,6 +283,12 @@ class LammpsPlan(Plan):
         return {b.type: b.coefficients for b in self.bonds}
 
 
+#: the scenario's tangential_history -> LAMMPS's tangential model for Hertz
+LAMMPS_TANGENTIAL = {"displacement": "mindlin", "force": "mindlin/force",
+                     "displacement_rescaled": "mindlin_rescale",
+                     "force_rescaled": "mindlin_rescale/force"}
+
+
 def _types(scenario: Scenario) -> dict[str, int]:
     used = {s.material for s in scenario.spheres}
     names = [m.name for m in scenario.materials if m.name in used]
@@ -288,6 +298,7 @@ def _types(scenario: Scenario) -> dict[str, int]:
 def _contact_model(scenario: Scenario, e_engine: float, sphere_mat: Material, other: Material,
                    r_star: float) -> ContactModel:
     law = scenario.contact
+    tangential = LAMMPS_TANGENTIAL[engine_tangential_history(scenario, LammpsEngine)]
     e_x, nu_x = partner_material(sphere_mat.youngs_modulus_Pa, sphere_mat.poisson_ratio,
                                  other.youngs_modulus_Pa, other.poisson_ratio)
     e_star, g_star = lammps_moduli(e_x, nu_x)
@@ -299,13 +310,15 @@ def _contact_model(scenario: Scenario, e_engine: float, sphere_mat: Material, ot
     else:
         x_gamma_t = 1.0
         k_n = k_t = k_t_expected = float(law.normal_stiffness_N_m)
+        # k_t is constant: the total and the incremental spring are the same
+        tangential = "linear_history"
     rolling = ((float(k_t_expected), 0.0, law.rolling_friction)
                if law.rolling_friction > 0.0 else None)
     return ContactModel(
         normal=law.normal_model, restitution=e_engine,
         limit_damping=not law.tension_at_separation, friction=law.friction,
         youngs_modulus=e_x, poisson_ratio=nu_x, e_eff=e_star, g_eff=g_star,
-        normal_stiffness=k_n, tangential_stiffness=k_t,
+        normal_stiffness=k_n, tangential_stiffness=k_t, tangential=tangential,
         x_gamma_t=x_gamma_t if law.tangential_damping else 0.0, rolling=rolling)
 
 
@@ -446,6 +459,7 @@ def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, i
         else:
             out[f"{prefix}_k_n"] = m.normal_stiffness
             out[f"{prefix}_k_t"] = m.tangential_stiffness
+        out[f"{prefix}_tangential"] = m.tangential
         out[f"{prefix}_x_gamma_t"] = m.x_gamma_t
         out[f"{prefix}_mu"] = m.friction
         if m.rolling:
@@ -482,7 +496,8 @@ def _model_text(m: ContactModel) -> dict:
             "limit_damping": m.limit_damping, "friction": num(m.friction),
             "youngs_modulus": num(m.youngs_modulus), "poisson_ratio": num(m.poisson_ratio),
             "normal_stiffness": opt(m.normal_stiffness),
-            "tangential_stiffness": opt(m.tangential_stiffness), "x_gamma_t": num(m.x_gamma_t),
+            "tangential_stiffness": opt(m.tangential_stiffness), "tangential": m.tangential,
+            "x_gamma_t": num(m.x_gamma_t),
             "rolling": (dict(zip(("k_roll", "gamma_roll", "mu_roll"), map(num, m.rolling),
                                  strict=True)) if m.rolling else None)}
 
@@ -558,6 +573,12 @@ def _render(p: LammpsPlan, engine_name: str) -> InputBundle:
 
 class LammpsEngine(Engine):
     name = "lammps"
+    display_name = "LAMMPS"
+    # GRANULAR gran_sub_mod_tangential.cpp, granular_model.cpp (docs/engines.md#tangential-rules)
+    tangential_rule = TangentialRule(cap="total", frame="project_keep_length",
+                                     levers="full_radius", limit="sampled",
+                                     native_history="displacement")
+    tangential_source = "tangential mindlin, mindlin/force, mindlin_rescale, mindlin_rescale/force"
     executable_names = ("lmp",)
     install_hint = ("install the PyPI wheels lammps==2025.7.22.4.0 and mpich==5.0.2 into the "
                     "Python environment that runs the workbench, or set [engines.lammps] "

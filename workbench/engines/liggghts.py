@@ -74,12 +74,13 @@ from own_solver.damping import zeta_from_restitution
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
 from own_solver.normal import hertz_force
+from own_solver.tangential import TangentialRule
 
 from .. import damping
 from ..errors import EngineRunError, ParseError, UnstableRun
 from ..scenario import Scenario
 from ..trajectory import Trajectory, mechanical_energy
-from .base import Engine, InputBundle, Plan, Unsupported, scenario_file
+from .base import Engine, InputBundle, Plan, Unsupported, engine_tangential_history, scenario_file
 from .logs import stepping_time_from_log
 from .process import RunRecord, output_tail, probe
 from .templates import template_environment
@@ -232,6 +233,7 @@ def _refuse_models(scenario: Scenario) -> None:
     if scenario.local_damping > 0.0:
         raise Unsupported("LIGGGHTS-PUBLIC 3.8 has no Cundall local (non-viscous) damping; "
                           "fix viscous is a velocity-proportional drag, a different model")
+    engine_tangential_history(scenario, LiggghtsEngine)
 
 
 def _wall_plane(wall) -> tuple[str, int, float]:
@@ -396,6 +398,7 @@ def _native(p: LiggghtsPlan) -> dict[str, float | str]:
     out: dict[str, float | str] = {
         "normal_model": p.model,
         "tangential_model": "history",
+        "tangential_history": "displacement",
         "rolling_model": "epsd2" if p.rolling_friction > 0 else "off",
         "limitForce": on_off(p.limit_force),
         "tangential_damping": on_off(p.tangential_damping),
@@ -543,6 +546,14 @@ def _liggghts_libraries(exe: str) -> tuple[Path, ...]:
 
 class LiggghtsEngine(Engine):
     name = "liggghts"
+    display_name = "LIGGGHTS"
+    # src/tangential_model_history.h, surface_model_default.h (docs/engines.md#tangential-rules)
+    tangential_rule = TangentialRule(cap="spring", frame="project", levers="middle",
+                                     limit="sampled", histories=("displacement",),
+                                     native_history="displacement")
+    tangential_source = ("tangential_model history accumulates the displacement and applies "
+                         "the current k_t to all of it; LIGGGHTS 3.8 has no force-based or "
+                         "rescaled variant")
     executable_names = ("liggghts",)
     install_hint = "install it with: apt-get install --no-install-recommends liggghts"
     # LIGGGHTS prints "ERROR: ..." and "ERROR on proc N: ..." (sometimes garbled, with a

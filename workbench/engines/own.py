@@ -28,7 +28,8 @@ from ..digest import tree_digest
 from ..errors import ParseError, UnstableRun
 from ..scenario import Scenario, to_model
 from ..trajectory import Trajectory
-from .base import Availability, Engine, InputBundle, ModelChoice, Plan, scenario_file
+from . import get_engine
+from .base import Availability, Engine, InputBundle, ModelChoice, Plan, history_of, scenario_file
 from .process import RunRecord
 
 MODEL_FILE = "model.json"
@@ -52,6 +53,7 @@ def _native(scenario: Scenario) -> dict[str, float | str]:
         "tension_at_separation": str(law.tension_at_separation).lower(),
         "friction": law.friction,
         "rolling_friction": law.rolling_friction,
+        "tangential_damping": str(law.tangential_damping).lower(),
         "dt_s": scenario.dt_s,
         "local_damping": scenario.local_damping,
     }
@@ -97,6 +99,7 @@ def _contact_constants(scenario: Scenario) -> dict[str, float]:
 
 class OwnEngine(Engine):
     name = "own"
+    display_name = "own_solver"
     install_hint = "own_solver ships with the workbench"
     style = ("black", "-")
     models = {"bond_failure": ModelChoice(
@@ -141,8 +144,19 @@ class OwnEngine(Engine):
 
     # --- plan and render (pure) ----------------------------------------------------------------
     def plan(self, scenario: Scenario) -> OwnPlan:
-        """own_solver runs every scenario the workbench can state: nothing is refused."""
-        return OwnPlan(scenario=scenario, native=_native(scenario), model=to_model(scenario))
+        """own_solver runs every scenario the workbench can state, under its own tangential
+        rule or the one an engine adapter declares (``tangential_rule=NAME``); it refuses only
+        a history that engine's code lacks."""
+        law = scenario.contact
+        name = self.name if law.tangential_rule == "native" else law.tangential_rule
+        engine = self if name == self.name else get_engine(name)
+        history = history_of(engine.tangential_rule, law.tangential_history,
+                             engine.display_name, engine.tangential_source)
+        rule = engine.tangential_rule
+        native = {**_native(scenario), "tangential_rule": name, "tangential_history": history,
+                  "tangential_cap": rule.cap, "tangential_frame": rule.frame,
+                  "tangential_levers": rule.levers, "friction_limit": rule.limit}
+        return OwnPlan(scenario=scenario, native=native, model=to_model(scenario, rule))
 
     def render_plan(self, plan: OwnPlan) -> InputBundle:
         files = {MODEL_FILE: own_io.model_to_json(plan.model)}

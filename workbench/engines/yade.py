@@ -55,14 +55,22 @@ import pandas as pd
 from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.materials import contact_moduli
 from own_solver.normal import hertz_force
-from own_solver.tangential import mindlin_stiffness
+from own_solver.tangential import TangentialRule, mindlin_stiffness
 
 from ..damping import damping_ratio
 from ..errors import ParseError
 from ..scenario import Scenario
 from ..trajectory import Trajectory, mechanical_energy
 from . import yade_driver as driver
-from .base import Engine, InputBundle, ModelChoice, Plan, Unsupported, scenario_file
+from .base import (
+    Engine,
+    InputBundle,
+    ModelChoice,
+    Plan,
+    Unsupported,
+    engine_tangential_history,
+    scenario_file,
+)
 from .process import RunRecord, probe
 from .templates import template_environment
 
@@ -180,6 +188,7 @@ def _check(scenario: Scenario) -> None:
     law = scenario.contact
     if scenario.capillary is not None:
         raise Unsupported("liquid bridges are not mapped to YADE's capillary law here")
+    engine_tangential_history(scenario, YadeEngine)
     if law.tension_at_separation:
         raise Unsupported("YADE always clamps the normal contact force at zero (no attraction "
                           "at the end of contact); set tension_at_separation=false")
@@ -381,6 +390,7 @@ def _native(scenario: Scenario, law: str) -> dict[str, float | str]:
         "zeta": zeta,
         "frictionAngle": _friction_angle(scenario),
         "normal_force_clamped": "true",
+        "tangential_history": "force",
     }
     keys = _sphere_material_keys(scenario)
     names = [name for name, _ in keys]
@@ -531,6 +541,13 @@ def render(p: YadePlan, engine_name: str = "yade") -> InputBundle:
 
 class YadeEngine(Engine):
     name = "yade"
+    display_name = "YADE"
+    # pkg/dem/HertzMindlin.cpp, ScGeom.cpp (docs/engines.md#tangential-rules)
+    tangential_rule = TangentialRule(cap="spring", frame="small_angle",
+                                     levers="full_radius_plane", limit="sampled",
+                                     histories=("force",), native_history="force")
+    tangential_source = ("Law2_ScGeom_MindlinPhys_Mindlin adds k_s times the increment to the "
+                         "stored shear force and never rescales it")
     executable_names = ("yade",)
     install_hint = "install the Debian package: apt-get install --no-install-recommends yade"
     #: measured here: start-up 2.5 s, 160 µs per step of a sphere pair (the per-step Python
