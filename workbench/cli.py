@@ -20,7 +20,7 @@ from typing import Any
 from .engines import ENGINE_NAMES, all_engines, check_engine_name, get_engine
 from .errors import InputError, WorkbenchError
 from .profile import Config, load_config
-from .suite import default_suite
+from .suite import named_suite
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_RUN = 0, 1, 2, 3
 #: A sweep of more values than this is refused (each value is a run on every engine).
@@ -306,13 +306,16 @@ def cmd_run(args) -> int:
     sweeps = _sweeps(args, sets)
     say = Progress(sys.stdout).message
     # every case and parameter validated, each variant built once, before any engine is probed
+    if args.cases and args.suite:
+        raise InputError("--suite", args.suite, "no CASE with a named suite",
+                         "run the suite, or the cases")
     if args.cases:
         variants = plan_variants(args.cases, _variants_factory(sets, sweeps), progress=say)
     elif sets or sweeps:
         raise InputError("--set/--sweep", "(no CASE)", "name a CASE to set parameters of")
     else:
         variants = []
-        for case_name, variant_list in default_suite():
+        for case_name, variant_list in named_suite(args.suite or "default"):
             variants += plan_variants([case_name], lambda case, vl=variant_list: vl)
     engines = _select_engines(args, config)
     if ranks > 1:
@@ -441,6 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run cases on engines and check them")
     run.add_argument("cases", nargs="*", metavar="CASE")
+    run.add_argument("--suite", metavar="NAME", help="a named suite: default, chung-ooi")
     run.add_argument("--engine", action="append", metavar="E")
     run.add_argument("--set", action="append", metavar="P=V")
     run.add_argument("--sweep", action="append", metavar="P=V1,V2|P=start:stop:count")

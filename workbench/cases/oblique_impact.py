@@ -73,6 +73,8 @@ CHANGE_SCALED = ("tangential_restitution", "rebound_tangential_velocity_m_s",
 TANGENTIAL = ("tangential_restitution", "rebound_tangential_velocity_m_s",
               "rebound_angular_velocity_rad_s", "contact_tangential_restitution",
               "rebound_angle_deg")
+#: the references the lever arm enters (``ObliqueImpact.lever_spread``)
+SPIN = ("rebound_angular_velocity_rad_s", "contact_tangential_restitution", "rebound_angle_deg")
 
 
 # --- the impulse solution, docs/theory.md#oblique-impact-in-gross-sliding -------------------
@@ -380,4 +382,18 @@ class ObliqueImpact(Case):
                 else Reference(math.nan, valid=False, reason=undefined)),
             rebound_angle_deg=Reference(math.degrees(math.atan2(s.contact_velocity_m_s,
                                                                 e * v_n))))
+        spread = self.lever_spread(p)
+        if spread > self.tolerances["rebound_angular_velocity_rad_s"].value:
+            why = (f"the overlap is large (δ_max/R = {spread / 0.8:.3g}): the engines' lever "
+                   f"arms R, R − δ/2 and R − δ set the spin-up {spread:.3g} apart, beyond the "
+                   "tolerance; the centre's rebound still holds")
+            refs.update({k: Reference(math.nan, valid=False, reason=why) for k in SPIN})
         return refs
+
+    def lever_spread(self, p: Mapping[str, Any]) -> float:
+        """How far apart the lever arms R (LAMMPS), R − δ/2 (own_solver, LIGGGHTS) and R − δ
+        (YADE on a wall) put the spin-up: the force-weighted mean overlap of a Hertz impact is
+        about 0.8 δ_max, so R − δ lowers it by 0.8 δ_max/R relative to R (measured: 2.0e-3 at
+        Test 4's 45°, docs/engines.md#oblique-impact)."""
+        impact = impact_numbers(p, p["geometry"], self._normal_speed(p))
+        return 0.8 * impact.max_overlap_m / p["radius_m"]
