@@ -28,7 +28,7 @@ def test_the_chung_ooi_suite_holds_tests_1_to_6_on_both_materials_with_the_paper
     assert sorted({p["restitution"] for p in drops}) == [0.2, 0.4, 0.6, 0.8, 1.0]
     assert {p["youngs_modulus_Pa"] for p in drops} == {3.8e11, 1.0e11}
     oblique = _variants("oblique_impact")
-    assert len(oblique) == 2 * 13 + 2 * 11 + 2 * 9
+    assert len(oblique) == 2 * 13 + 2 * 11 + 2 * 9 + 2 * 9 + 2 * 9
     for test, materials in CHUNG_OOI_MATERIALS.items():
         for _, e, nu, rho in materials:
             runs = {1: impacts[:2], 2: impacts[2:], 3: drops}.get(test, oblique)
@@ -45,11 +45,15 @@ def _sliding(p):
 
 
 def test_the_sliding_references_hold_beyond_each_tests_regime_boundary_only():
-    """Test 4: tan θ ≥ 3.5 μ (1+e), θ ≥ 32.5°; Test 5: ψ₁ ≥ 3.5 (1+e) = 7; Test 6: X ≤ 1."""
+    """Test 4: tan θ ≥ 3.5 μ (1+e), θ ≥ 32.5°; Test 5: ψ₁ ≥ 3.5 (1+e) = 7; Tests 6 and 8:
+    X ≤ 1; Test 7 everywhere (no slip, no tangential impulse: exact)."""
     for p in _variants("oblique_impact"):
-        v_n, v_t, mu = p["normal_velocity_m_s"], p["tangential_velocity_m_s"], p["friction"]
-        slip = abs(v_t - p["radius_m"] * p["angular_velocity_rad_s"])
-        ratio = slip / (3.5 * mu * (1 + p["restitution"]) * v_n)
+        slip = OBLIQUE.slip(p)
+        if p["partner_angular_velocity_rad_s"] is not None:  # Test 7: the surfaces roll
+            assert slip == 0.0 and _sliding(p)
+            continue
+        v_n = p["normal_velocity_m_s"]  # on a wall, or onto the partner held at rest
+        ratio = abs(slip) / (3.5 * p["friction"] * (1 + p["restitution"]) * v_n)
         if abs(ratio - 1.0) > 1e-9:  # Test 6's X = 1 sits on the boundary
             assert _sliding(p) == (ratio > 1.0), p
 
@@ -86,7 +90,7 @@ def test_own_runs_the_chung_ooi_suite_and_meets_every_closed_form(cli, tmp_path,
                timeout=1200)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
-    assert len(summary["runs"]) == 80 and all(r["status"] == "ok" for r in summary["runs"])
+    assert len(summary["runs"]) == 116 and all(r["status"] == "ok" for r in summary["runs"])
     theory = [c for c in summary["checks"] if c["reference_kind"] == "theory"]
     passed = [c for c in theory if c["verdict"] == "pass"]
     measured("theory checks passed", len(passed), len(theory))

@@ -8,8 +8,9 @@ meets them in the report.
 theory.md, the Chung & Ooi sources), both materials of each: Test 1 (two spheres, head-on),
 Test 2 (a sphere on a rigid plane), Test 3 (restitution 0.2–1.0), Test 4 (3.9 m/s at 5°–85°),
 Test 5 (5 m/s normal, tangential speed over μ v_n from 0.5 to 14), Test 6 (pure spin,
-X = 3.5 μ (1+e) v_n/(R ω₀) from 0.2 to 24). Tests 7 and 8 need a partner sphere with its own
-spin, size and material, which the ``oblique_impact`` case does not have yet.
+X = 3.5 μ (1+e) v_n/(R ω₀) from 0.2 to 24), Test 7 (two spheres head-on with opposite spins,
+0.175–21 rad/s: their surfaces roll on each other), Test 8 (Test 6's spinning sphere against a
+sphere five times its radius held at rest).
 """
 
 from __future__ import annotations
@@ -54,13 +55,17 @@ CHUNG_OOI_MATERIALS = {
     4: (("aluminium oxide", 3.8e11, 0.23, 4000.0), ("aluminium alloy", 7.0e10, 0.33, 2700.0)),
     5: (("steel", 2.08e11, 0.30, 7850.0), ("polyethylene", 1.0e9, 0.40, 1400.0)),
     6: (("aluminium alloy", 7.0e10, 0.33, 2700.0), ("nylon", 2.5e9, 0.40, 1000.0)),
+    7: (("aluminium alloy", 7.0e10, 0.33, 2700.0), ("copper", 1.2e11, 0.35, 8900.0)),
+    8: (("aluminium alloy", 7.0e10, 0.33, 2700.0), ("nylon", 2.5e9, 0.40, 1000.0)),
 }
 TEST3_RESTITUTIONS = (0.2, 0.4, 0.6, 0.8, 1.0)
 TEST4_ANGLES_DEG = (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 70, 80, 85)
 #: Test 5: ψ₁ = v_t/(μ v_n), the normalised incident angle
 TEST5_PSI = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 14.0)
-#: Test 6: X = 3.5 μ (1+e) v_n / (R ω₀) (sliding throughout for X < 1)
+#: Tests 6 and 8: X = 3.5 μ (1+e) v_n / (R ω₀) (sliding throughout for X < 1)
 TEST6_X = (0.2, 0.5, 0.8, 1.0, 1.5, 2.0, 4.0, 8.0, 24.0)
+#: Test 7: the spins ω₀ (rad/s) of the two spheres, opposite
+TEST7_SPINS = (0.175, 0.5, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 21.0)
 
 
 def _material(test: int, k: int, wall: bool) -> dict[str, str]:
@@ -94,8 +99,21 @@ def chung_ooi_suite() -> Suite:
               "tangential_velocity_m_s": "0.0",
               "angular_velocity_rad_s": _r(3.5 * 0.4 * 1.5 * 0.2 / (0.1 * x))}
              for k in (0, 1) for x in TEST6_X]
+    test7 = [{**_material(7, k, False), "geometry": "sphere_sphere", "radius_m": "0.1",
+              "friction": "0.4", "restitution": "0.5", "normal_velocity_m_s": "0.2",
+              "tangential_velocity_m_s": "0.0", "angular_velocity_rad_s": _r(w),
+              "partner_angular_velocity_rad_s": _r(-w)}
+             for k in (0, 1) for w in TEST7_SPINS]
+    # the larger sphere (R₂ = 5 R₁) held at rest, as LIGGGHTS-PFM's test08 and PySPH make it
+    # quasi-fixed (ρ₂ = 1000 ρ₁), of the same material
+    test8 = [{**_material(8, k, False), "geometry": "sphere_sphere", "radius_m": "0.1",
+              "partner_radius_m": "0.5", "partner_at_rest": "true", "friction": "0.4",
+              "restitution": "0.5", "normal_velocity_m_s": "0.2",
+              "tangential_velocity_m_s": "0.0",
+              "angular_velocity_rad_s": _r(3.5 * 0.4 * 1.5 * 0.2 / (0.1 * x))}
+             for k in (0, 1) for x in TEST6_X]
     return [("elastic_impact", test1 + test2), ("restitution_drop", test3),
-            ("oblique_impact", test4 + test5 + test6)]
+            ("oblique_impact", test4 + test5 + test6 + test7 + test8)]
 
 
 SUITES: dict[str, Callable[[], Suite]] = {"default": default_suite, "chung-ooi": chung_ooi_suite}

@@ -164,3 +164,68 @@ def test_a_damped_mirrored_pair_meets_the_impulse_solution_on_own(cli, tmp_path)
     for name in ("normal_restitution", "contact_time_s"):
         assert theory[name]["verdict"] == "not-comparable"
         assert "pass each other" in theory[name]["reason"]
+
+
+# --- a partner of its own: unequal spheres, a partner held at rest, opposite spins ------------
+def test_the_pair_impulse_solution_reduces_to_the_mirrored_pair_and_keeps_the_slip_law():
+    """Unequal spheres: sphere 1's v_t and ω change by m*/m times the wall formulas at the
+    relative speed, the slip by 3.5 μ (1+e) v_n whatever the masses; the identical mirrored
+    pair (relative speed 2 v_n, m*/m = 1/2) gives the per-sphere formulas."""
+    v_n, v_t, omega = 1.0, 2.0, -300.0
+    mirror = th.sliding_impact(2 * v_n, v_t, omega, R, MU, E,
+                               contact_velocity_m_s=2 * (v_t - R * omega), mass_share=0.5)
+    alone = th.sliding_impact(v_n, v_t, omega, R, MU, E)
+    assert mirror.tangential_velocity_m_s == pytest.approx(alone.tangential_velocity_m_s)
+    assert mirror.angular_velocity_rad_s == pytest.approx(alone.angular_velocity_rad_s)
+    assert mirror.contact_velocity_m_s == pytest.approx(2 * alone.contact_velocity_m_s)
+    share, slip = 0.3, 5.0
+    s = th.sliding_impact(v_n, v_t, omega, R, MU, E, contact_velocity_m_s=slip,
+                          mass_share=share)
+    assert v_t - s.tangential_velocity_m_s == pytest.approx(share * MU * (1 + E) * v_n)
+    assert slip - s.contact_velocity_m_s == pytest.approx(3.5 * MU * (1 + E) * v_n)
+
+
+def test_partner_options_are_refused_on_a_wall_and_a_held_partner_cannot_spin():
+    with pytest.raises(InputError) as info:
+        CASE.resolve({"partner_radius_m": "0.01"})
+    assert info.value.field == "partner_radius_m"
+    with pytest.raises(InputError) as info:
+        CASE.resolve({"geometry": "sphere_sphere", "partner_at_rest": "true",
+                      "partner_angular_velocity_rad_s": "3"})
+    assert info.value.field == "partner_angular_velocity_rad_s"
+
+
+TEST8 = ("--set", "geometry=sphere_sphere", "--set", "partner_radius_m=0.5", "--set",
+         "partner_at_rest=true", "--set", "radius_m=0.1", "--set", "density_kg_m3=2700",
+         "--set", "youngs_modulus_Pa=7e10", "--set", "poisson_ratio=0.33", "--set",
+         "friction=0.4", "--set", "normal_velocity_m_s=0.2")
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("setting", [
+    # two unequal free spheres sliding throughout: R_p = 2R, a steel partner, back-spin
+    ("--set", "geometry=sphere_sphere", "--set", "partner_radius_m=0.005", "--set",
+     "partner_youngs_modulus_Pa=1.9e11", "--set", "partner_poisson_ratio=0.3", "--set",
+     "partner_density_kg_m3=8000", "--set", "friction=0.2", "--set", "restitution=0.9",
+     "--set", "normal_velocity_m_s=1.0", "--set", "tangential_velocity_m_s=2.0", "--set",
+     "angular_velocity_rad_s=-300"),
+    # Test 8's geometry, lightly damped: a spinning sphere onto one 5× its size held at rest
+    (*TEST8, "--set", "restitution=0.97", "--set", "tangential_velocity_m_s=0.3", "--set",
+     "angular_velocity_rad_s=21"),
+    # Test 7: opposite spins, the surfaces roll on each other: no tangential impulse at all
+    ("--set", "geometry=sphere_sphere", "--set", "radius_m=0.1", "--set",
+     "density_kg_m3=8900", "--set", "youngs_modulus_Pa=1.2e11", "--set", "poisson_ratio=0.35",
+     "--set", "friction=0.4", "--set", "restitution=0.5", "--set", "normal_velocity_m_s=0.2",
+     "--set", "tangential_velocity_m_s=0", "--set", "angular_velocity_rad_s=8", "--set",
+     "partner_angular_velocity_rad_s=-8")], ids=["unequal pair", "test 8", "test 7"])
+def test_every_engine_meets_the_impulse_solution_with_a_partner_of_its_own(cli, tmp_path,
+                                                                            setting):
+    proc = cli("run", "oblique_impact", "--engine", "own", "--engine", "liggghts", "--engine",
+               "yade", "--engine", "lammps", *setting, "--out", str(tmp_path), timeout=900)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    assert len(summary["runs"]) == 4 and all(r["status"] == "ok" for r in summary["runs"])
+    theory = [c for c in summary["checks"] if c["reference_kind"] == "theory"]
+    spin = [c for c in theory if c["observable"] == "rebound_angular_velocity_rad_s"]
+    assert len(spin) == 4 and all(c["verdict"] == "pass" for c in spin)
+    assert all(c["verdict"] in ("pass", "not-comparable") for c in theory)

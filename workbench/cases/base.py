@@ -618,12 +618,34 @@ class ContactConstants:
 
 def contact_constants(p: Mapping[str, Any], geometry: str) -> ContactConstants:
     """``sphere_wall``: the sphere against the wall material; ``sphere_sphere``: two identical
-    spheres (R* = R/2, m* = m/2)."""
+    spheres (R* = R/2, m* = m/2), or the sphere and the partner a case gives
+    (:func:`partner_sphere`: R* = R R_p/(R + R_p), m* = m m_p/(m + m_p))."""
     e, nu, r, m = p["youngs_modulus_Pa"], p["poisson_ratio"], p["radius_m"], sphere_mass(p)
     if geometry == "sphere_wall":
         ew, nuw = p["wall_youngs_modulus_Pa"], p["wall_poisson_ratio"]
         return ContactConstants(*th.contact_moduli(e, nu, ew, nuw), r, m)
-    return ContactConstants(*th.contact_moduli(e, nu, e, nu), r / 2.0, m / 2.0)
+    partner = partner_sphere(p)
+    if partner is None:
+        return ContactConstants(*th.contact_moduli(e, nu, e, nu), r / 2.0, m / 2.0)
+    r_p, rho_p, e_p, nu_p = partner
+    m_p = float(materials.sphere_mass(r_p, rho_p))
+    m_star = m if p.get("partner_at_rest") else m * m_p / (m + m_p)  # a fixed partner: m* = m
+    return ContactConstants(*th.contact_moduli(e, nu, e_p, nu_p), r * r_p / (r + r_p), m_star)
+
+
+PARTNER_PARAMETERS = ("partner_radius_m", "partner_density_kg_m3", "partner_youngs_modulus_Pa",
+                      "partner_poisson_ratio")
+
+
+def partner_sphere(p: Mapping[str, Any]) -> tuple[float, float, float, float] | None:
+    """(R_p, ρ_p, E_p, ν_p) of a case's partner sphere where one of them differs from the
+    sphere's (the ``partner_*`` parameters, ``auto``: the sphere's) or it is held at rest
+    (``partner_at_rest``), else None (an identical free partner)."""
+    given = [p.get(k) for k in PARTNER_PARAMETERS]
+    if all(v is None for v in given) and not p.get("partner_at_rest"):
+        return None
+    own = (p["radius_m"], p["density_kg_m3"], p["youngs_modulus_Pa"], p["poisson_ratio"])
+    return tuple(float(o if v is None else v) for v, o in zip(given, own, strict=True))
 
 
 def damping_ratio(p: Mapping[str, Any]) -> float:

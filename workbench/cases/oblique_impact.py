@@ -38,7 +38,8 @@ from own_solver.materials import sphere_inertia
 from own_solver.tangential import DEFAULT_RULE
 
 from ..engines import ENGINE_NAMES, get_engine
-from ..scenario import Scenario, Sphere, Wall
+from ..errors import InputError
+from ..scenario import Material, Scenario, Sphere, Wall
 from ..trajectory import Trajectory
 from .base import (
     PHYSICAL,
@@ -46,17 +47,20 @@ from .base import (
     Observable,
     Parameter,
     Tolerance,
+    contact_constants,
     contact_law,
     expected_restitution,
     impact_numbers,
     impact_omega,
     impact_references,
+    partner_sphere,
+    sphere_mass,
     sphere_material,
     wall_material,
 )
 
 # the same approach and follow-up as the head-on impacts
-from .elastic_impact import POST_CONTACT, PRE_CONTACT, impact_observables
+from .elastic_impact import POST_CONTACT, PRE_CONTACT, impact_observables, normal_series
 
 #: Chung & Ooi Test 4's impact speed (m/s), here at 45° incidence.
 TEST4_SPEED = 3.9
@@ -73,6 +77,8 @@ CHANGE_SCALED = ("tangential_restitution", "rebound_tangential_velocity_m_s",
 TANGENTIAL = ("tangential_restitution", "rebound_tangential_velocity_m_s",
               "rebound_angular_velocity_rad_s", "contact_tangential_restitution",
               "rebound_angle_deg")
+PARTNER_OPTIONS = ("partner_radius_m", "partner_density_kg_m3", "partner_youngs_modulus_Pa",
+                   "partner_poisson_ratio")
 #: the references the lever arm enters (``ObliqueImpact.lever_spread``)
 SPIN = ("rebound_angular_velocity_rad_s", "contact_tangential_restitution", "rebound_angle_deg")
 
@@ -96,7 +102,8 @@ class SlidingImpact:
 
 def sliding_impact(normal_velocity_m_s: float, tangential_velocity_m_s: float,
                    angular_velocity_rad_s: float, radius_m: float, friction: float,
-                   restitution: float) -> SlidingImpact:
+                   restitution: float, contact_velocity_m_s: float | None = None,
+                   mass_share: float = 1.0) -> SlidingImpact:
     """The rigid-body impulse solution (Maw, Barber & Fawcett 1976; Wu, Thornton & Li 2009):
     the normal impulse is J_n = m (1 + e) v_n and, while the contact point slides, the
     tangential one is J_t = μ J_n against the slip s = sign(v_c), so
@@ -109,16 +116,27 @@ def sliding_impact(normal_velocity_m_s: float, tangential_velocity_m_s: float,
     sphere for two identical spheres mirrored through the contact point (each sees the contact
     point at rest: R* = R/2, m* = m/2 set the contact time, not the impulses). The lever arm is
     R: R − δ/2 lowers the spin-up by the force-weighted mean overlap over 2R, about 0.4 δ_max/R
-    (1.0e-3 at the default), inside the tolerances."""
-    v_c = tangential_velocity_m_s - radius_m * angular_velocity_rad_s
+    (1.0e-3 at the default), inside the tolerances.
+
+    Two unequal spheres (sphere 1 of mass m against a partner of m_p, m* = m m_p/(m + m_p)):
+    ``normal_velocity_m_s`` is then the relative normal speed v_n, ``contact_velocity_m_s`` the
+    relative slip of the contact point v_c = (v_t − R ω) − (v_t,p + R_p ω_p) and ``mass_share``
+    m*/m. J_n = m* (1 + e) v_n; sphere 1's v_t and ω change by the same formulas times m*/m, the
+    partner's by m*/m_p, and the slip by (1 + 1/κ) μ (1 + e) v_n, whatever the masses (both
+    spheres solid): gross sliding while |v_c| ≥ 3.5 μ (1 + e) v_n. The result's
+    ``contact_velocity_m_s`` is the relative slip after the impact."""
+    v_c = (tangential_velocity_m_s - radius_m * angular_velocity_rad_s
+           if contact_velocity_m_s is None else contact_velocity_m_s)
     step = friction * (1.0 + restitution) * normal_velocity_m_s
     lock = (1.0 + 1.0 / SOLID_SPHERE_INERTIA) * step
     # no friction, or no slip at all (v_c = 0: no tangential force arises): exact as well
     ratio = abs(v_c) / lock if lock > 0.0 and v_c != 0.0 else math.inf
     s = math.copysign(1.0, v_c) if v_c != 0.0 else 0.0
-    v_t = tangential_velocity_m_s - s * step
-    omega = angular_velocity_rad_s + s * step / (SOLID_SPHERE_INERTIA * radius_m)
-    return SlidingImpact(ratio, v_t, omega, v_t - radius_m * omega)
+    v_t = tangential_velocity_m_s - s * step * mass_share
+    omega = angular_velocity_rad_s + s * step * mass_share / (SOLID_SPHERE_INERTIA * radius_m)
+    after = (v_t - radius_m * omega if contact_velocity_m_s is None
+             else v_c - s * lock)
+    return SlidingImpact(ratio, v_t, omega, after)
 
 
 def _component(x: float) -> str:
@@ -145,6 +163,26 @@ class ObliqueImpact(Case):
                   "+x", low=-PHYSICAL["speed"], high=PHYSICAL["speed"]),
         Parameter("angular_velocity_rad_s", 0.0, "rad/s", "spin about +y (the contact point "
                   "moves at v_t − R ω)", low=-1e6, high=1e6),
+        Parameter("partner_radius_m", None, "m", "sphere_sphere: the partner's radius (auto: "
+                  "the sphere's)", low=0.0, low_open=True, high=PHYSICAL["length"],
+                  optional=True),
+        Parameter("partner_density_kg_m3", None, "kg/m3", "sphere_sphere: the partner's "
+                  "density (auto: the sphere's)", low=0.0, low_open=True,
+                  high=PHYSICAL["density"], optional=True),
+        Parameter("partner_youngs_modulus_Pa", None, "Pa", "sphere_sphere: the partner's "
+                  "Young's modulus (auto: the sphere's)", low=0.0, low_open=True,
+                  high=PHYSICAL["modulus"], optional=True),
+        Parameter("partner_poisson_ratio", None, "1", "sphere_sphere: the partner's Poisson's "
+                  "ratio (auto: the sphere's)", low=-1.0, high=0.5, low_open=True,
+                  high_open=True, optional=True),
+        Parameter("partner_angular_velocity_rad_s", None, "rad/s", "sphere_sphere: the "
+                  "partner's spin about +y (auto: sphere 1's, or 0 when held at rest; −ω for "
+                  "Chung & Ooi Test 7, where the surfaces roll on each other)", low=-1e6,
+                  high=1e6, optional=True),
+        Parameter("partner_at_rest", False, "", "sphere_sphere: the partner is held at rest "
+                  "(fixed, like a curved wall: Chung & Ooi Test 8) and sphere 1 brings the "
+                  "whole approach (else the partner moves as sphere 1's point reflection)",
+                  kind="bool"),
     )
     observables = (
         Observable("normal_restitution", "1", "normal speed of sphere 1 relative to the wall "
@@ -210,9 +248,34 @@ class ObliqueImpact(Case):
                 for a in INCIDENT_ANGLES_DEG]
 
     # --- geometry ------------------------------------------------------------------------
+    def validate(self, params):
+        if params["geometry"] != "sphere_sphere":
+            for name in (*PARTNER_OPTIONS, "partner_angular_velocity_rad_s", "partner_at_rest"):
+                if params[name] not in (None, False):
+                    raise InputError(name, params[name], "auto (false) unless "
+                                     "geometry=sphere_sphere", "a wall has no partner sphere")
+        spin = params["partner_angular_velocity_rad_s"]
+        if params["partner_at_rest"] and spin not in (None, 0.0):
+            raise InputError("partner_angular_velocity_rad_s", spin, "auto or 0 with "
+                             "partner_at_rest=true", "a partner held at rest does not spin")
+
     def _normal_speed(self, p: Mapping[str, Any]) -> float:
         """Relative normal speed at first touch (twice v_n for the mirrored pair)."""
-        return (2.0 if p["geometry"] == "sphere_sphere" else 1.0) * p["normal_velocity_m_s"]
+        moving = p["geometry"] == "sphere_sphere" and not p["partner_at_rest"]
+        return (2.0 if moving else 1.0) * p["normal_velocity_m_s"]
+
+    def _partner(self, p: Mapping[str, Any]) -> tuple[float, float, float, float]:
+        """(R_p, ρ_p, E_p, ν_p) of the partner sphere."""
+        return partner_sphere(p) or (p["radius_m"], p["density_kg_m3"], p["youngs_modulus_Pa"],
+                                     p["poisson_ratio"])
+
+    def _partner_motion(self, p: Mapping[str, Any]) -> tuple[float, float]:
+        """The partner's (v_t, ω) before the impact: at rest, or sphere 1's reflection, its spin
+        ``partner_angular_velocity_rad_s`` where that is given."""
+        v_t, omega = ((0.0, 0.0) if p["partner_at_rest"]
+                      else (-p["tangential_velocity_m_s"], p["angular_velocity_rad_s"]))
+        given = p["partner_angular_velocity_rad_s"]
+        return v_t, omega if given is None else float(given)
 
     def time_scale(self, params):
         return impact_numbers(params, params["geometry"],
@@ -238,12 +301,24 @@ class ObliqueImpact(Case):
             e = expected_restitution(p)
             shift = v_t * (PRE_CONTACT + e / (1.0 + e)) * t_c
         common = dict(radius_m=r, density_kg_m3=p["density_kg_m3"], material="sphere")
+        at_rest = p["partner_at_rest"]
+        # (a partner at rest stays at x = 0, where sphere 1 alone closes the offset at v_t)
         first = Sphere(1, (-shift, 0.0, r + gap), velocity_m_s=(v_t, 0.0, -v_n),
                        angular_velocity_rad_s=(0.0, omega, 0.0), **common)
         if p["geometry"] == "sphere_sphere":
-            mirror = Sphere(2, (shift, 0.0, -(r + gap)), velocity_m_s=(-v_t, 0.0, v_n),
-                            angular_velocity_rad_s=(0.0, omega, 0.0), **common)
-            spheres, walls, materials = (first, mirror), (), (sphere_material(p),)
+            r_p, rho_p, e_p, nu_p = self._partner(p)
+            v_tp, omega_p = self._partner_motion(p)
+            materials = (sphere_material(p),)
+            name = "sphere"
+            if (e_p, nu_p) != (p["youngs_modulus_Pa"], p["poisson_ratio"]):
+                name = "partner"
+                materials += (Material(name, e_p, nu_p),)
+            partner = Sphere(2, (0.0 if at_rest else shift, 0.0, -(r_p + (0.0 if at_rest
+                                                                           else gap))),
+                             velocity_m_s=(v_tp, 0.0, 0.0 if at_rest else v_n),
+                             angular_velocity_rad_s=(0.0, omega_p, 0.0), radius_m=r_p,
+                             density_kg_m3=rho_p, material=name, fixed=at_rest)
+            spheres, walls = (first, partner), ()
         else:
             spheres = (first,)
             walls = (Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),)
@@ -265,20 +340,33 @@ class ObliqueImpact(Case):
         out["contact_time_s"] = normal["contact_time_s"]
         sphere = scenario.spheres[0]
         rows = trajectory.sphere(sphere.id)
-        t = rows["t_s"].to_numpy()
-        overlap = sphere.radius_m - rows["z_m"].to_numpy()  # to the plane z = 0, both geometries
-        t0, t1 = obs.contact_interval(t, overlap)
+        series = normal_series(trajectory, scenario)  # the wall's, or the pair's
+        t0, t1 = obs.contact_interval(series.t_s, series.overlap_m)
         if not (math.isfinite(t0) and math.isfinite(t1)):
             return out
 
-        def at(column, instant, side):
-            return obs.value_outside(t, rows[column].to_numpy(), instant, side)
+        def at(table, column, instant, side):
+            return obs.value_outside(table["t_s"].to_numpy(), table[column].to_numpy(),
+                                     instant, side)
 
-        r = sphere.radius_m
-        v_t, w = at("vx_m_s", t0, "before"), at("wy_rad_s", t0, "before")
-        v_t1, w1, v_n1 = at("vx_m_s", t1, "after"), at("wy_rad_s", t1, "after"), at(
-            "vz_m_s", t1, "after")
-        v_c, v_c1 = v_t - r * w, v_t1 - r * w1
+        def surface(table, radius, instant, side, sign):
+            """(the contact point's velocity along x on this body's surface, its v_z)."""
+            return (at(table, "vx_m_s", instant, side)
+                    + sign * radius * at(table, "wy_rad_s", instant, side),
+                    at(table, "vz_m_s", instant, side))
+
+        v_t = at(rows, "vx_m_s", t0, "before")
+        v_t1, w1 = at(rows, "vx_m_s", t1, "after"), at(rows, "wy_rad_s", t1, "after")
+        # the slip and normal speed of the contact point relative to the partner's surface
+        # (below sphere 1: its lever −R ẑ, the partner's +R_p ẑ)
+        (v_c, _), (v_c1, v_n1) = (surface(rows, sphere.radius_m, instant, side, -1.0)
+                                  for instant, side in ((t0, "before"), (t1, "after")))
+        if len(scenario.spheres) > 1:
+            other = scenario.spheres[1]
+            prow = trajectory.sphere(other.id)
+            (p_c, _), (p_c1, p_n1) = (surface(prow, other.radius_m, instant, side, 1.0)
+                                      for instant, side in ((t0, "before"), (t1, "after")))
+            v_c, v_c1, v_n1 = v_c - p_c, v_c1 - p_c1, v_n1 - p_n1
         out["rebound_tangential_velocity_m_s"] = v_t1
         out["rebound_angular_velocity_rad_s"] = w1
         out["tangential_restitution"] = v_t1 / v_t if v_t != 0.0 else nan
@@ -314,8 +402,21 @@ class ObliqueImpact(Case):
         if p["geometry"] != "sphere_sphere":
             return 0.0
         impact = impact_numbers(p, "sphere_sphere", self._normal_speed(p))
-        lateral = p["tangential_velocity_m_s"] * impact.contact_time_s
-        return lateral * lateral / (p["radius_m"] * impact.max_overlap_m)
+        # the relative lateral travel L over twice the radii sum: (v_t t_c)²/(R δ) for the
+        # mirrored pair (L = 2 v_t t_c)
+        lateral = (p["tangential_velocity_m_s"] - self._partner_motion(p)[0]) \
+            * impact.contact_time_s
+        radii = p["radius_m"] + self._partner(p)[0]
+        return lateral * lateral / (2.0 * radii * impact.max_overlap_m)
+
+    def slip(self, p: Mapping[str, Any]) -> float:
+        """The contact point's slip before the impact: v_t − R ω on a wall, relative to the
+        partner's surface for a pair, (v_t − R ω) − (v_t,p + R_p ω_p)."""
+        v_c = p["tangential_velocity_m_s"] - p["radius_m"] * p["angular_velocity_rad_s"]
+        if p["geometry"] != "sphere_sphere":
+            return v_c
+        v_tp, omega_p = self._partner_motion(p)
+        return v_c - (v_tp + self._partner(p)[0] * omega_p)
 
     def sliding(self, p: Mapping[str, Any], normal: Mapping[str, Reference] | None = None
                 ) -> SlidingImpact:
@@ -326,14 +427,20 @@ class ObliqueImpact(Case):
             normal = impact_references(p, p["geometry"], self._normal_speed(p))
         rebound = normal["rebound_ratio"]
         e = rebound.value if rebound.valid else expected_restitution(p)
-        v_n = p["normal_velocity_m_s"]
-        # the normal impulse per unit mass: (1 + e) v_n, plus g t_c where the wall also holds
-        # the sphere up against gravity during the contact
-        held = 0.0
-        if p["geometry"] == "sphere_wall" and normal["contact_time_s"].valid:
-            held = p["gravity_m_s2"] * normal["contact_time_s"].value / v_n
-        return sliding_impact(v_n, p["tangential_velocity_m_s"], p["angular_velocity_rad_s"],
-                              p["radius_m"], p["friction"], e + held)
+        if p["geometry"] == "sphere_wall":
+            v_n = p["normal_velocity_m_s"]
+            # the normal impulse per unit mass: (1 + e) v_n, plus g t_c where the wall also
+            # holds the sphere up against gravity during the contact
+            held = 0.0
+            if normal["contact_time_s"].valid:
+                held = p["gravity_m_s2"] * normal["contact_time_s"].value / v_n
+            return sliding_impact(v_n, p["tangential_velocity_m_s"],
+                                  p["angular_velocity_rad_s"], p["radius_m"], p["friction"],
+                                  e + held)
+        share = contact_constants(p, "sphere_sphere").m_star / sphere_mass(p)
+        return sliding_impact(self._normal_speed(p), p["tangential_velocity_m_s"],
+                              p["angular_velocity_rad_s"], p["radius_m"], p["friction"], e,
+                              contact_velocity_m_s=self.slip(p), mass_share=share)
 
     def theory(self, params):
         p = self.resolve(params)
@@ -348,7 +455,7 @@ class ObliqueImpact(Case):
             refs = {k: Reference(math.nan, valid=False, reason=why) for k in refs}
         rebound = normal["rebound_ratio"]
         e = rebound.value if rebound.valid else expected_restitution(p)
-        v_n, v_t = p["normal_velocity_m_s"], p["tangential_velocity_m_s"]
+        v_t = p["tangential_velocity_m_s"]
         s = self.sliding(p, normal)
         # without a closed form, engines are compared with each other only when they run one
         # tangential rule: own_solver under an engine's, beside that engine
@@ -370,7 +477,7 @@ class ObliqueImpact(Case):
                    "depends on the tangential rule" + between)
             return {**refs, **{k: Reference(math.nan, kind=kind, valid=False, reason=why)
                                for k in TANGENTIAL}}
-        v_c = v_t - p["radius_m"] * p["angular_velocity_rad_s"]
+        v_c = self.slip(p)
         undefined = "undefined for a zero incoming value"
         refs.update(
             rebound_tangential_velocity_m_s=Reference(s.tangential_velocity_m_s),
@@ -380,8 +487,8 @@ class ObliqueImpact(Case):
             contact_tangential_restitution=(
                 Reference(-s.contact_velocity_m_s / v_c) if v_c != 0.0
                 else Reference(math.nan, valid=False, reason=undefined)),
-            rebound_angle_deg=Reference(math.degrees(math.atan2(s.contact_velocity_m_s,
-                                                                e * v_n))))
+            rebound_angle_deg=Reference(math.degrees(math.atan2(
+                s.contact_velocity_m_s, e * self._normal_speed(p)))))
         spread = self.lever_spread(p)
         if spread > self.tolerances["rebound_angular_velocity_rad_s"].value:
             why = (f"the overlap is large (δ_max/R = {spread / 0.8:.3g}): the engines' lever "
