@@ -22,21 +22,23 @@ How the Coulomb cap, the frame carry and the lever arms are done (``CAP_RULES``,
 ``FRAME_RULES``, ``LEVER_RULES``: a :class:`TangentialRule`), after each engine's source
 (docs/engines.md#tangential-rules; the adapters declare their engine's rule):
 
-* ``own``: spring and dashpot capped together, both scaled down by the same factor (the spring
-  keeps its share of the cap, so slipping never loads it); the spring rotates with the contact
-  (:func:`own_solver.geometry.rotate_with_contact`, twist included).
-* ``liggghts`` and ``yade``: only the spring meets the cap, μ|F_n| with F_n the total normal
-  force; while it slips the spring is set on the cap and no dashpot acts; while it sticks the
-  dashpot is added on top, not capped again. LIGGGHTS projects the spring onto the new plane
-  (its length shrinks), YADE turns it by the small-angle rotation of ScGeom (not re-projected).
-* ``lammps``: spring plus dashpot meet the cap, μ|F_n|; when capped, the total is scaled to the
-  cap and the spring is reset to the cap minus the dashpot; the spring is projected onto the new
-  plane and given back its length.
+* own_solver's own (:data:`DEFAULT_RULE`): cap ``together``, spring and dashpot scaled down by
+  the same factor (the spring keeps its share of the cap, so slipping never loads it); frame
+  ``rotate``, with the contact (:func:`own_solver.geometry.rotate_with_contact`, twist
+  included); levers ``middle``; limit ``weighted``.
+* LIGGGHTS and YADE: cap ``spring``, only the spring meets the cap, μ|F_n| with F_n the total
+  normal force; while it slips the spring is set on the cap and no dashpot acts; while it
+  sticks the dashpot is added on top, not capped again. LIGGGHTS's frame is ``project`` (its
+  length shrinks), YADE's ``small_angle`` (ScGeom's turn, not re-projected).
+* LAMMPS: cap ``total``, spring plus dashpot meet the cap, μ|F_n|; when capped, the total is
+  scaled to the cap and the spring is reset to the cap minus the dashpot; frame
+  ``project_keep_length``.
 
-The force acts at the contact point, taken in the middle of the overlap: lever arms R_i − δ/2
-and R_j − δ/2 for two spheres (they add up to the centre distance, so the pair's torques
-conserve angular momentum exactly), R − δ/2 for a sphere on a wall, under every rule (the
-engines' own lever arms differ by O(δ/R): docs/engines.md#oblique-impact).
+own_solver's force acts at the contact point, taken in the middle of the overlap: lever arms
+R_i − δ/2 and R_j − δ/2 for two spheres (they add up to the centre distance, so the pair's
+torques conserve angular momentum exactly), R − δ/2 for a sphere on a wall (LIGGGHTS's too);
+LAMMPS and YADE use other levers for the contact point's velocity than for the torque
+(:func:`contact_levers`).
 
 The same functions serve the rolling spring (moments instead of forces, no dashpot, own's
 rule).
