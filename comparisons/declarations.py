@@ -16,11 +16,12 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 #: The figures a variant's theory curve can belong to (x, y): force–overlap (m, N), force–time
-#: and velocity–time (s, N or m/s), load–deflection (m, N); ``sweep`` curves belong to a sweep.
-FIGURES = ("force-overlap", "force-time", "velocity-time", "load-deflection", "sweep")
+#: and velocity–time (s, N or m/s), load–deflection (m, N); ``sweep`` curves belong to a sweep,
+#: ``paper`` curves to a figure drawn in a paper's axes (:class:`FigureDeclaration`).
+FIGURES = ("force-overlap", "force-time", "velocity-time", "load-deflection", "sweep", "paper")
 #: How a curve is drawn: the theory of the variant, the identity line, an alternative model
-#: (e.g. the standard damping law's inflated restitution).
-STYLES = ("theory", "identity", "alternative")
+#: (e.g. the standard damping law's inflated restitution), a published curve.
+STYLES = ("theory", "identity", "alternative", "published")
 
 
 def _floats(values: Sequence[float]) -> tuple[float, ...]:
@@ -147,18 +148,53 @@ class SweepDeclaration:
 
 
 @dataclass(frozen=True)
+class FigureDeclaration:
+    """A figure drawn in a paper's axes across the variants that ran (x need not be a
+    parameter: Chung & Ooi's incident angle, their normalised X): each engine's points
+    (x, engine, y) and the published curves, with the source in the caption."""
+
+    key: str
+    title: str
+    x_label: str
+    y_label: str
+    points: tuple[tuple[float, str, float | None], ...]
+    curves: tuple[Curve, ...] = ()
+    caption: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"key": self.key, "title": self.title, "x_label": self.x_label,
+                "y_label": self.y_label,
+                "points": [[_finite_or_none(float(x)), e,
+                            None if y is None else _finite_or_none(float(y))]
+                           for x, e, y in self.points],
+                "curves": [c.to_dict() for c in self.curves], "caption": self.caption}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> FigureDeclaration:
+        points = tuple((math.nan if x is None else float(x), str(e),
+                        None if y is None else float(y)) for x, e, y in d.get("points") or ())
+        return cls(d["key"], d.get("title", ""), d.get("x_label", ""), d.get("y_label", ""),
+                   points, tuple(Curve.from_dict(c) for c in d.get("curves") or ()),
+                   d.get("caption", ""))
+
+
+@dataclass(frozen=True)
 class CaseDeclaration:
     name: str
     description: str
     notes: Notes
     variants: tuple[VariantDeclaration, ...] = ()
     sweeps: tuple[SweepDeclaration, ...] = field(default=())
+    figures: tuple[FigureDeclaration, ...] = field(default=())
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "description": self.description,
-                "notes": {"physics": self.notes.physics, "formula": self.notes.formula},
-                "variants": [v.to_dict() for v in self.variants],
-                "sweeps": [s.to_dict() for s in self.sweeps]}
+        out = {"name": self.name, "description": self.description,
+               "notes": {"physics": self.notes.physics, "formula": self.notes.formula},
+               "variants": [v.to_dict() for v in self.variants],
+               "sweeps": [s.to_dict() for s in self.sweeps]}
+        if self.figures:  # optional in the schema: summaries without them stay valid
+            out["figures"] = [f.to_dict() for f in self.figures]
+        return out
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> CaseDeclaration:
@@ -166,7 +202,8 @@ class CaseDeclaration:
         return cls(d["name"], d.get("description", ""),
                    Notes(notes.get("physics", ""), notes.get("formula", "")),
                    tuple(VariantDeclaration.from_dict(v) for v in d.get("variants") or ()),
-                   tuple(SweepDeclaration.from_dict(s) for s in d.get("sweeps") or ()))
+                   tuple(SweepDeclaration.from_dict(s) for s in d.get("sweeps") or ()),
+                   tuple(FigureDeclaration.from_dict(f) for f in d.get("figures") or ()))
 
     def variant(self, name: str) -> VariantDeclaration | None:
         return next((v for v in self.variants if v.variant == name), None)

@@ -21,13 +21,15 @@ from matplotlib.figure import Figure as MplFigure
 from own_solver.loads import piecewise_linear
 
 from .curves import Geometry, focus_geometry, overlap_series
-from .declarations import Curve, Focus, SweepDeclaration, VariantDeclaration
+from .declarations import Curve, FigureDeclaration, Focus, SweepDeclaration, VariantDeclaration
 
 _CYCLE = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 #: How declared curves are drawn, by their style (comparisons.declarations.STYLES).
 CURVE_STYLE = {"theory": {"color": "tab:red", "lw": 2.2, "alpha": 0.45},
                "identity": {"color": "grey", "lw": 1.0},
-               "alternative": {"color": "tab:purple", "lw": 1.0, "ls": "--"}}
+               "alternative": {"color": "tab:purple", "lw": 1.0, "ls": "--"},
+               "published": {"color": "tab:red", "lw": 1.4, "ls": "--", "marker": "x",
+                             "ms": 6}}
 THEORY_STYLE = CURVE_STYLE["theory"]
 #: Display units of the figures' axes: SI value × factor.
 MICRO, MILLI = 1e6, 1e3
@@ -277,6 +279,30 @@ def _num(v: Any) -> float | None:
     except (TypeError, ValueError):
         return None
     return x if math.isfinite(x) else None
+
+
+def paper_figure(case: str, declared: FigureDeclaration,
+                 styles: Mapping[str, tuple[str, str]] | None = None) -> Figure | None:
+    """A figure in a paper's axes (:class:`~comparisons.declarations.FigureDeclaration`):
+    every engine's points over the published curves."""
+    engines = list(dict.fromkeys(e for _, e, _ in declared.points))
+    if not engines:
+        return None
+    fig, ax = new_figure()
+    for i, eng in enumerate(engines):
+        pts = sorted((x, y) for x, e, y in declared.points
+                     if e == eng and y is not None and math.isfinite(x))
+        if pts:
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=4,
+                    **style(eng, i, styles))
+    caption = declared.title
+    for text in draw_curves(ax, declared.curves):
+        caption += f"; {text}"
+    if declared.caption:
+        caption += f". {declared.caption}"
+    ax.set(xlabel=declared.x_label, ylabel=declared.y_label, title=f"{case}: {declared.title}")
+    ax.legend(fontsize=8)
+    return Figure(declared.key, declared.title, caption, to_uri(fig))
 
 
 def sweep_figure(key: str, case: str, param: str, observable: str,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from workbench.cases import get_case
@@ -96,4 +97,19 @@ def test_own_runs_the_chung_ooi_suite_and_meets_every_closed_form(cli, tmp_path,
     measured("theory checks passed", len(passed), len(theory))
     assert all(c["verdict"] in ("pass", "not-comparable") and (c["verdict"] == "pass"
                                                                or c["reason"]) for c in theory)
-    assert len(passed) > 250
+    assert len(passed) > 400
+    # the report draws Tests 4, 5, 6 and 8 as the paper does, over the published curves
+    (oblique,) = [c for c in summary["cases"] if c["name"] == "oblique_impact"]
+    figures = {f["key"]: f for f in oblique["figures"]}
+    assert len(figures) == 13
+    test6 = figures["chung-ooi-test6-7e10-contact_tangential_restitution"]
+    assert test6["curves"][0]["style"] == "published" and len(test6["points"]) == 9
+    # in gross sliding (X < 1) own's β is the impulse solution's −1 + X, and the published
+    # curve's within the 10 % Kratos scores the sliding parts with
+    curve = test6["curves"][0]
+    for x, _, beta in test6["points"]:
+        if x < 0.9:
+            assert beta == pytest.approx(-1.0 + x, abs=0.005)
+            assert beta == pytest.approx(float(np.interp(x, curve["x"], curve["y"])),
+                                         rel=0.10)
+    assert "as the paper draws it" in (tmp_path / "report.html").read_text()

@@ -50,8 +50,12 @@ def declare(case_name: str, runs: Sequence[Mapping[str, Any]],
                                         values)
         except (InputError, ArithmeticError, ValueError):
             continue
+    try:
+        figures = tuple(case.paper_figures([r for r in runs if r.get("status") == "ok"]))
+    except (InputError, ArithmeticError, ValueError, KeyError, TypeError):
+        figures = ()  # rows of another version of the case: nothing to draw
     return CaseDeclaration(case.name, case.description, case.notes, tuple(variants),
-                           tuple(sweeps))
+                           tuple(sweeps), figures)
 
 
 def declarations(runs: Sequence[Mapping[str, Any]],

@@ -20,7 +20,14 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from comparisons.checks import Check, Reference, Tolerance, error_check, make_check
-from comparisons.declarations import Curve, Focus, Notes, SweepDeclaration, VariantDeclaration
+from comparisons.declarations import (
+    Curve,
+    FigureDeclaration,
+    Focus,
+    Notes,
+    SweepDeclaration,
+    VariantDeclaration,
+)
 from own_solver import materials, strict_json
 from own_solver.damping import damping_law_conflict, half_step_restitution_error
 from own_solver.normal import hertz_tangent_stiffness, normal_spring
@@ -540,6 +547,11 @@ class Case:
         return [SweepDeclaration(param, name, dict(fixed), _label(param, unit),
                                  _label(name, units[name]), tuple(found))
                 for name, found in curves.items()]
+
+    def paper_figures(self, runs: Sequence[Mapping[str, Any]]) -> list[FigureDeclaration]:
+        """Figures in a published paper's axes across the runs (summary rows of this case):
+        every engine's points over the published curve. None by default."""
+        return []
 
     def declare_variant(self, params: Mapping[str, Any], variant: str,
                         scenario: Scenario | None = None) -> VariantDeclaration:

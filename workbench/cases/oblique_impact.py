@@ -33,7 +33,7 @@ from typing import Any
 
 from comparisons import observables as obs
 from comparisons.checks import Reference
-from comparisons.declarations import Notes
+from comparisons.declarations import Curve, FigureDeclaration, Notes
 from own_solver.materials import sphere_inertia
 from own_solver.tangential import DEFAULT_RULE
 
@@ -61,6 +61,7 @@ from .base import (
 
 # the same approach and follow-up as the head-on impacts
 from .elastic_impact import POST_CONTACT, PRE_CONTACT, impact_observables, normal_series
+from .published import published_blocks
 
 #: Chung & Ooi Test 4's impact speed (m/s), here at 45° incidence.
 TEST4_SPEED = 3.9
@@ -79,6 +80,40 @@ TANGENTIAL = ("tangential_restitution", "rebound_tangential_velocity_m_s",
               "rebound_angle_deg")
 PARTNER_OPTIONS = ("partner_radius_m", "partner_density_kg_m3", "partner_youngs_modulus_Pa",
                    "partner_poisson_ratio")
+#: Chung & Ooi's figures (data/chung_ooi_2011/README.md): test -> its parameters (a group of
+#: runs is drawn in the paper's axes only with these), the x it plots, and per graph the file,
+#: the quantity (an observable, or a normalised one: ``ObliqueImpact._paper_y``), its label and
+#: the file's sign against the case's convention
+PAPER_TESTS = {
+    4: ({"friction": 0.092, "restitution": 0.98, "geometry": "sphere_wall",
+         "angular_velocity_rad_s": 0.0}, "incident angle θ (deg)",
+        (("benchmark4_graph1.dat", "tangential_restitution", "tangential restitution e_t", 1.0),
+         ("benchmark4_graph2.dat", "rebound_angular_velocity_rad_s", "rebound spin ω′ (rad/s)",
+          -1.0),
+         ("benchmark4_graph3.dat", "rebound_angle_deg", "rebound angle at the contact point "
+          "(deg)", 1.0))),
+    5: ({"friction": 0.3, "restitution": 1.0, "geometry": "sphere_wall",
+         "angular_velocity_rad_s": 0.0, "normal_velocity_m_s": 5.0},
+        "ψ₁ = v_t/(μ v_n)",
+        (("benchmark5_graph1.dat", "normalised_recoil", "ψ₂ = v_c′/(μ v_n′)", 1.0),
+         ("benchmark5_graph2.dat", "normalised_spin", "−R ω′/(μ v_n)", 1.0))),
+    6: ({"friction": 0.4, "restitution": 0.5, "geometry": "sphere_wall",
+         "tangential_velocity_m_s": 0.0, "normal_velocity_m_s": 0.2, "radius_m": 0.1},
+        "X = 3.5 μ (1+e) v_n/(R ω₀)",
+        (("benchmark6_graph1.dat", "contact_tangential_restitution", "β = −v_c′/v_c", 1.0),)),
+    8: ({"friction": 0.4, "restitution": 0.5, "geometry": "sphere_sphere",
+         "partner_at_rest": True, "partner_radius_m": 0.5, "tangential_velocity_m_s": 0.0,
+         "normal_velocity_m_s": 0.2, "radius_m": 0.1},
+        "X = 3.5 μ (1+e) v_n/(R ω₀)",
+        (("benchmark8_graph1.dat", "contact_tangential_restitution", "β = −v_c′/v_c", 1.0),)),
+}
+#: the blocks of each test's figures that belong to a sphere material (its E, Pa)
+PAPER_BLOCKS = {(4, 3.8e11): ("Oxide", "Al. oxide", "Experiment"), (4, 7.0e10): ("Alloy",
+                                                                                   "Al. alloy"),
+                (5, 2.08e11): ("Steel", "FEM"), (5, 1.0e9): ("Polyethylene", "FEM"),
+                (6, 7.0e10): ("Al. alloy",), (6, 2.5e9): ("Nylon",),
+                (8, 7.0e10): ("Two spheres impact (case A)", "Two spheres impact (case B)",
+                              "Sphere vs rigid surface (Test 6)")}
 #: the references the lever arm enters (``ObliqueImpact.lever_spread``)
 SPIN = ("rebound_angular_velocity_rad_s", "contact_tangential_restitution", "rebound_angle_deg")
 
@@ -372,6 +407,60 @@ class ObliqueImpact(Case):
         out["tangential_restitution"] = v_t1 / v_t if v_t != 0.0 else nan
         out["contact_tangential_restitution"] = -v_c1 / v_c if v_c != 0.0 else nan
         out["rebound_angle_deg"] = math.degrees(math.atan2(v_c1, v_n1))
+        return out
+
+    # --- the paper's figures ---------------------------------------------------------------
+    def _paper_x(self, test: int, p: Mapping[str, Any]) -> float:
+        if test == 4:
+            return math.degrees(math.atan2(p["tangential_velocity_m_s"],
+                                           p["normal_velocity_m_s"]))
+        if test == 5:
+            return p["tangential_velocity_m_s"] / (p["friction"] * p["normal_velocity_m_s"])
+        return (3.5 * p["friction"] * (1.0 + p["restitution"]) * p["normal_velocity_m_s"]
+                / (p["radius_m"] * abs(p["angular_velocity_rad_s"])))
+
+    def _paper_y(self, quantity: str, p: Mapping[str, Any], o: Mapping[str, Any]):
+        """The quantity a paper figure plots, from a run's observables: an observable, or
+        Test 5's normalised recoil ψ₂ = tan(rebound angle)/μ and spin −R ω′/(μ v_n)."""
+        if quantity == "normalised_recoil":
+            angle = o.get("rebound_angle_deg")
+            return None if angle is None else math.tan(math.radians(angle)) / p["friction"]
+        if quantity == "normalised_spin":
+            spin = o.get("rebound_angular_velocity_rad_s")
+            return (None if spin is None
+                    else -p["radius_m"] * spin / (p["friction"] * p["normal_velocity_m_s"]))
+        return o.get(quantity)
+
+    def paper_figures(self, runs):
+        """Chung & Ooi's figures of Tests 4, 5, 6 and 8 (``PAPER_TESTS``) for each group of
+        runs with that test's parameters on one of its materials (``PAPER_BLOCKS``): every
+        engine's points over the published curves."""
+        out = []
+        for test, (fixed, x_label, graphs) in PAPER_TESTS.items():
+            groups: dict[float, list] = {}
+            for r in runs:
+                p = self.resolve(r["params"])
+                if all(p.get(k) == v for k, v in fixed.items()) \
+                        and (test, p["youngs_modulus_Pa"]) in PAPER_BLOCKS:
+                    groups.setdefault(p["youngs_modulus_Pa"], []).append((r, p))
+            for modulus, members in groups.items():
+                if len({self._paper_x(test, p) for _, p in members}) < 2:
+                    continue
+                for file, quantity, y_label, sign in graphs:
+                    blocks = published_blocks(file)
+                    curves = tuple(
+                        Curve("paper", f"Chung & Ooi 2011: {name}", tuple(blocks[name][0]),
+                              tuple(sign * blocks[name][1]), style="published")
+                        for name in PAPER_BLOCKS[test, modulus] if name in blocks)
+                    points = tuple((self._paper_x(test, p), r["engine"],
+                                    self._paper_y(quantity, p, r.get("observables") or {}))
+                                   for r, p in members)
+                    out.append(FigureDeclaration(
+                        f"chung-ooi-test{test}-{modulus:g}-{quantity}".replace("+", ""),
+                        f"Chung & Ooi Test {test} (E = {modulus:g} Pa): {y_label}", x_label,
+                        y_label, points, curves,
+                        "published curves digitised by Kratos "
+                        "(workbench/cases/data/chung_ooi_2011)"))
         return out
 
     def tolerance_for(self, observable, params):

@@ -1,9 +1,11 @@
 """Published reference curves shipped with the workbench (``workbench/cases/data``), each with
 its source and the tolerance that source uses.
 
-Chung & Ooi (2011) Test 4 (``data/chung_ooi_2011/README.md``): the paper's tangential
-restitution, rebound spin and rebound angle against the incident angle, as digitised by Kratos,
-in the sign convention of the ``oblique_impact`` case.
+Chung & Ooi (2011) (``data/chung_ooi_2011/README.md``), as digitised by Kratos: Test 4's
+tangential restitution, rebound spin and rebound angle against the incident angle (the
+``_ref`` curves, in the sign convention of the ``oblique_impact`` case: :func:`chung_ooi_test4`)
+and every block of the figures of Tests 4, 5, 6 and 8 (:func:`published_blocks`, the file's own
+signs).
 """
 
 from __future__ import annotations
@@ -50,6 +52,23 @@ def chung_ooi_test4() -> dict[str, PublishedCurve]:
             f"Chung & Ooi 2011, Test 4, digitised by Kratos ({name})",
             TEST4_TOLERANCES[observable])
     return out
+
+
+def published_blocks(name: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The curves of one digitised figure file, by block name (``#Name`` headers; x, y
+    comma-separated; blank lines between blocks)."""
+    blocks: dict[str, list[tuple[float, float]]] = {}
+    current = None
+    for line in _data(name).splitlines():
+        line = line.strip()
+        if line.startswith("#"):
+            current = line.lstrip("#").split("#")[0].strip()
+            blocks[current] = []
+        elif line and current is not None:
+            x, y = (float(v) for v in line.replace(",", " ").split())
+            blocks[current].append((x, y))
+    return {k: (np.array([p[0] for p in v]), np.array([p[1] for p in v]))
+            for k, v in blocks.items() if v}
 
 
 def normalised_l1_error(curve: PublishedCurve, x, y, match=TEST4_ANGLE_MATCH_DEG) -> float:
