@@ -411,6 +411,26 @@ def cmd_report(args) -> int:
     return EXIT_OK
 
 
+def cmd_compare(args) -> int:
+    """BASE and NEW matched run by run (comparisons.compare); exit 1 when an observable moved
+    beyond its tolerance."""
+    from comparisons.compare import any_moved, compare_summaries, junit, markdown
+    from own_solver import strict_json
+
+    from .records import load_summary
+
+    base, new = load_summary(Path(args.base)), load_summary(Path(args.new))
+    rows = compare_summaries(base, new)
+    for fmt in args.format or ["md"]:
+        if fmt == "md":
+            print(markdown(rows, args.base, args.new), end="")
+        elif fmt == "json":
+            print(json.dumps(strict_json.encode(rows, infinity="null"), indent=1, allow_nan=False))
+        else:
+            print(junit(rows), end="")
+    return EXIT_FAIL if any_moved(rows) else EXIT_OK
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -467,6 +487,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("dir")
     rep.add_argument("--format", action="append", choices=["html", "md", "json", "junit"])
     rep.set_defaults(func=cmd_report)
+
+    cmp = sub.add_parser("compare", help="each observable's change from one results "
+                         "directory to another, against the case's tolerance")
+    cmp.add_argument("base", metavar="BASE")
+    cmp.add_argument("new", metavar="NEW")
+    cmp.add_argument("--format", action="append", choices=["md", "json", "junit"],
+                     help="what to print (repeatable; default md)")
+    cmp.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("bench", help="throughput on the same settling scenario")
     b.add_argument("--engine", action="append", metavar="E")
