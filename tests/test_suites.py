@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from workbench.cases import get_case
-from workbench.suite import CHUNG_OOI_MATERIALS, chung_ooi_suite, default_suite, named_suite
+from workbench.cases.published import CHUNG_OOI_MATERIALS
+from workbench.suite import chung_ooi_suite, default_suite, named_suite
 
 OBLIQUE = get_case("oblique_impact")
 

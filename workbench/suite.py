@@ -20,6 +20,16 @@ from collections.abc import Callable
 from typing import Any
 
 from .cases import all_cases
+from .cases.published import (
+    CHUNG_OOI_MATERIALS,
+    CHUNG_OOI_SETUPS,
+    TEST3_RESTITUTIONS,
+    TEST4_ANGLES_DEG,
+    TEST4_SPEED_M_S,
+    TEST5_PSI,
+    TEST6_X,
+    TEST7_SPINS,
+)
 from .errors import InputError
 
 Suite = list[tuple[str, list[dict[str, Any]]]]
@@ -46,72 +56,41 @@ def _r(x: float) -> str:
     return repr(float(f"{x:.12g}"))
 
 
-#: Chung & Ooi's materials (E Pa, ν, ρ kg/m³) by test, as the public re-implementations of the
-#: paper give them (docs/theory.md: YADE Test1–4.py, LIGGGHTS-PFM chung/test01–08, Kratos).
-CHUNG_OOI_MATERIALS = {
-    1: (("glass", 4.8e10, 0.20, 2800.0), ("limestone", 2.0e10, 0.25, 2500.0)),
-    2: (("aluminium alloy", 7.0e10, 0.30, 2699.0), ("magnesium alloy", 4.0e10, 0.35, 1800.0)),
-    3: (("aluminium oxide", 3.8e11, 0.23, 4000.0), ("cast iron", 1.0e11, 0.25, 7000.0)),
-    4: (("aluminium oxide", 3.8e11, 0.23, 4000.0), ("aluminium alloy", 7.0e10, 0.33, 2700.0)),
-    5: (("steel", 2.08e11, 0.30, 7850.0), ("polyethylene", 1.0e9, 0.40, 1400.0)),
-    6: (("aluminium alloy", 7.0e10, 0.33, 2700.0), ("nylon", 2.5e9, 0.40, 1000.0)),
-    7: (("aluminium alloy", 7.0e10, 0.33, 2700.0), ("copper", 1.2e11, 0.35, 8900.0)),
-    8: (("aluminium alloy", 7.0e10, 0.33, 2700.0), ("nylon", 2.5e9, 0.40, 1000.0)),
-}
-TEST3_RESTITUTIONS = (0.2, 0.4, 0.6, 0.8, 1.0)
-TEST4_ANGLES_DEG = (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 70, 80, 85)
-#: Test 5: ψ₁ = v_t/(μ v_n), the normalised incident angle
-TEST5_PSI = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 14.0)
-#: Tests 6 and 8: X = 3.5 μ (1+e) v_n / (R ω₀) (sliding throughout for X < 1)
-TEST6_X = (0.2, 0.5, 0.8, 1.0, 1.5, 2.0, 4.0, 8.0, 24.0)
-#: Test 7: the spins ω₀ (rad/s) of the two spheres, opposite
-TEST7_SPINS = (0.175, 0.5, 1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 21.0)
-
-
-def _material(test: int, k: int, wall: bool) -> dict[str, str]:
+def _setup(test: int, k: int, **varied: Any) -> dict[str, str]:
+    """Test ``test`` on its material ``k`` with the ``varied`` values, as ``--set`` strings."""
     _, e, nu, rho = CHUNG_OOI_MATERIALS[test][k]
-    out = {"youngs_modulus_Pa": _r(e), "poisson_ratio": _r(nu), "density_kg_m3": _r(rho)}
-    if wall:  # a rigid plane: its ν does not enter (E* = E/(1−ν²), G* = G/(2−ν))
-        out["wall_poisson_ratio"] = _r(nu)
-    return out
+    values = {**CHUNG_OOI_SETUPS[test], "youngs_modulus_Pa": e, "poisson_ratio": nu,
+              "density_kg_m3": rho, **varied}
+    if values.get("geometry", "sphere_wall") == "sphere_wall":
+        values["wall_poisson_ratio"] = nu  # a rigid plane: its ν does not enter
+    return {key: (str(v).lower() if isinstance(v, bool) else v if isinstance(v, str)
+                  else _r(v)) for key, v in values.items()}
+
+
+def _spin(test: int, x: float) -> float:
+    """ω₀ of X = 3.5 μ (1+e) v_n / (R ω₀) in Test 6 or 8."""
+    s = CHUNG_OOI_SETUPS[test]
+    return (3.5 * s["friction"] * (1 + s["restitution"]) * s["normal_velocity_m_s"]
+            / (s["radius_m"] * x))
 
 
 def chung_ooi_suite() -> Suite:
-    """Tests 1–6 of Chung & Ooi (2011), each on both of its materials (module docstring)."""
-    test1 = [{**_material(1, k, False), "geometry": "sphere_sphere", "radius_m": "0.01",
-              "velocity_m_s": "10.0", "friction": "0.35"} for k in (0, 1)]
-    test2 = [{**_material(2, k, True), "geometry": "sphere_wall", "radius_m": "0.1",
-              "velocity_m_s": "0.2"} for k in (0, 1)]
-    test3 = [{**_material(3, k, True), "radius_m": "0.0025", "velocity_m_s": "3.9",
-              "gravity_m_s2": "0.0", "restitution": _r(e)}
-             for k in (0, 1) for e in TEST3_RESTITUTIONS]
-    test4 = [{**_material(4, k, True), "radius_m": "0.0025", "friction": "0.092",
-              "restitution": "0.98",
-              "normal_velocity_m_s": _r(3.9 * math.cos(math.radians(a))),
-              "tangential_velocity_m_s": _r(3.9 * math.sin(math.radians(a)))}
-             for k in (0, 1) for a in TEST4_ANGLES_DEG]
-    test5 = [{**_material(5, k, True), "radius_m": "1e-05", "friction": "0.3",
-              "restitution": "1.0", "normal_velocity_m_s": "5.0",
-              "tangential_velocity_m_s": _r(psi * 0.3 * 5.0)}
-             for k in (0, 1) for psi in TEST5_PSI]
-    test6 = [{**_material(6, k, True), "radius_m": "0.1", "friction": "0.4",
-              "restitution": "0.5", "normal_velocity_m_s": "0.2",
-              "tangential_velocity_m_s": "0.0",
-              "angular_velocity_rad_s": _r(3.5 * 0.4 * 1.5 * 0.2 / (0.1 * x))}
-             for k in (0, 1) for x in TEST6_X]
-    test7 = [{**_material(7, k, False), "geometry": "sphere_sphere", "radius_m": "0.1",
-              "friction": "0.4", "restitution": "0.5", "normal_velocity_m_s": "0.2",
-              "tangential_velocity_m_s": "0.0", "angular_velocity_rad_s": _r(w),
-              "partner_angular_velocity_rad_s": _r(-w)}
-             for k in (0, 1) for w in TEST7_SPINS]
-    # the larger sphere (R₂ = 5 R₁) held at rest, as LIGGGHTS-PFM's test08 and PySPH make it
-    # quasi-fixed (ρ₂ = 1000 ρ₁), of the same material
-    test8 = [{**_material(8, k, False), "geometry": "sphere_sphere", "radius_m": "0.1",
-              "partner_radius_m": "0.5", "partner_at_rest": "true", "friction": "0.4",
-              "restitution": "0.5", "normal_velocity_m_s": "0.2",
-              "tangential_velocity_m_s": "0.0",
-              "angular_velocity_rad_s": _r(3.5 * 0.4 * 1.5 * 0.2 / (0.1 * x))}
-             for k in (0, 1) for x in TEST6_X]
+    """Tests 1–8 of Chung & Ooi (2011), each on both of its materials (module docstring;
+    the tests' numbers: :mod:`workbench.cases.published`)."""
+    both = (0, 1)
+    test1 = [_setup(1, k) for k in both]
+    test2 = [_setup(2, k) for k in both]
+    test3 = [_setup(3, k, restitution=e) for k in both for e in TEST3_RESTITUTIONS]
+    test4 = [_setup(4, k, normal_velocity_m_s=TEST4_SPEED_M_S * math.cos(math.radians(a)),
+                    tangential_velocity_m_s=TEST4_SPEED_M_S * math.sin(math.radians(a)))
+             for k in both for a in TEST4_ANGLES_DEG]
+    v_n5 = CHUNG_OOI_SETUPS[5]["normal_velocity_m_s"]
+    test5 = [_setup(5, k, tangential_velocity_m_s=psi * CHUNG_OOI_SETUPS[5]["friction"] * v_n5)
+             for k in both for psi in TEST5_PSI]
+    test6 = [_setup(6, k, angular_velocity_rad_s=_spin(6, x)) for k in both for x in TEST6_X]
+    test7 = [_setup(7, k, angular_velocity_rad_s=w, partner_angular_velocity_rad_s=-w)
+             for k in both for w in TEST7_SPINS]
+    test8 = [_setup(8, k, angular_velocity_rad_s=_spin(8, x)) for k in both for x in TEST6_X]
     return [("elastic_impact", test1 + test2), ("restitution_drop", test3),
             ("oblique_impact", test4 + test5 + test6 + test7 + test8)]
 

@@ -61,10 +61,16 @@ from .base import (
 
 # the same approach and follow-up as the head-on impacts
 from .elastic_impact import POST_CONTACT, PRE_CONTACT, impact_observables, normal_series
-from .published import published_blocks
+from .published import (
+    CHUNG_OOI_BLOCKS,
+    CHUNG_OOI_MATERIALS,
+    CHUNG_OOI_SETUPS,
+    TEST4_SPEED_M_S,
+    published_blocks,
+)
 
-#: Chung & Ooi Test 4's impact speed (m/s), here at 45° incidence.
-TEST4_SPEED = 3.9
+#: Chung & Ooi Test 4's impact speed, here at 45° incidence
+TEST4_SPEED = TEST4_SPEED_M_S
 DEFAULT_COMPONENT = TEST4_SPEED * math.cos(math.radians(45.0))
 #: The teaching sweep: incident angles of Chung & Ooi Test 4 (degrees from the normal) at 3.9 m/s,
 #: from the sticking start (5°) through the transition (~32.5°) into gross sliding.
@@ -80,40 +86,26 @@ TANGENTIAL = ("tangential_restitution", "rebound_tangential_velocity_m_s",
               "rebound_angle_deg")
 PARTNER_OPTIONS = ("partner_radius_m", "partner_density_kg_m3", "partner_youngs_modulus_Pa",
                    "partner_poisson_ratio")
-#: Chung & Ooi's figures (data/chung_ooi_2011/README.md): test -> its parameters (a group of
-#: runs is drawn in the paper's axes only with these), the x it plots, and per graph the file,
-#: the quantity (an observable, or a normalised one: ``ObliqueImpact._paper_y``), its label and
-#: the file's sign against the case's convention
-PAPER_TESTS = {
-    4: ({"friction": 0.092, "restitution": 0.98, "geometry": "sphere_wall",
-         "angular_velocity_rad_s": 0.0}, "incident angle θ (deg)",
+#: Chung & Ooi's figures (data/chung_ooi_2011/README.md): test -> the x it plots, and per
+#: graph the file, the quantity (an observable, or a normalised one: ``ObliqueImpact._paper_y``),
+#: its label and the file's sign against the case's convention. A group of runs is drawn in the
+#: paper's axes where it has the test's set-up (published.CHUNG_OOI_SETUPS) on one of its
+#: materials (published.CHUNG_OOI_BLOCKS).
+PAPER_FIGURES = {
+    4: ("incident angle θ (deg)",
         (("benchmark4_graph1.dat", "tangential_restitution", "tangential restitution e_t", 1.0),
          ("benchmark4_graph2.dat", "rebound_angular_velocity_rad_s", "rebound spin ω′ (rad/s)",
           -1.0),
          ("benchmark4_graph3.dat", "rebound_angle_deg", "rebound angle at the contact point "
           "(deg)", 1.0))),
-    5: ({"friction": 0.3, "restitution": 1.0, "geometry": "sphere_wall",
-         "angular_velocity_rad_s": 0.0, "normal_velocity_m_s": 5.0},
-        "ψ₁ = v_t/(μ v_n)",
+    5: ("ψ₁ = v_t/(μ v_n)",
         (("benchmark5_graph1.dat", "normalised_recoil", "ψ₂ = v_c′/(μ v_n′)", 1.0),
          ("benchmark5_graph2.dat", "normalised_spin", "−R ω′/(μ v_n)", 1.0))),
-    6: ({"friction": 0.4, "restitution": 0.5, "geometry": "sphere_wall",
-         "tangential_velocity_m_s": 0.0, "normal_velocity_m_s": 0.2, "radius_m": 0.1},
-        "X = 3.5 μ (1+e) v_n/(R ω₀)",
+    6: ("X = 3.5 μ (1+e) v_n/(R ω₀)",
         (("benchmark6_graph1.dat", "contact_tangential_restitution", "β = −v_c′/v_c", 1.0),)),
-    8: ({"friction": 0.4, "restitution": 0.5, "geometry": "sphere_sphere",
-         "partner_at_rest": True, "partner_radius_m": 0.5, "tangential_velocity_m_s": 0.0,
-         "normal_velocity_m_s": 0.2, "radius_m": 0.1},
-        "X = 3.5 μ (1+e) v_n/(R ω₀)",
+    8: ("X = 3.5 μ (1+e) v_n/(R ω₀)",
         (("benchmark8_graph1.dat", "contact_tangential_restitution", "β = −v_c′/v_c", 1.0),)),
 }
-#: the blocks of each test's figures that belong to a sphere material (its E, Pa)
-PAPER_BLOCKS = {(4, 3.8e11): ("Oxide", "Al. oxide", "Experiment"), (4, 7.0e10): ("Alloy",
-                                                                                   "Al. alloy"),
-                (5, 2.08e11): ("Steel", "FEM"), (5, 1.0e9): ("Polyethylene", "FEM"),
-                (6, 7.0e10): ("Al. alloy",), (6, 2.5e9): ("Nylon",),
-                (8, 7.0e10): ("Two spheres impact (case A)", "Two spheres impact (case B)",
-                              "Sphere vs rigid surface (Test 6)")}
 #: the references the lever arm enters (``ObliqueImpact.lever_spread``)
 SPIN = ("rebound_angular_velocity_rad_s", "contact_tangential_restitution", "rebound_angle_deg")
 
@@ -432,26 +424,31 @@ class ObliqueImpact(Case):
         return o.get(quantity)
 
     def paper_figures(self, runs):
-        """Chung & Ooi's figures of Tests 4, 5, 6 and 8 (``PAPER_TESTS``) for each group of
-        runs with that test's parameters on one of its materials (``PAPER_BLOCKS``): every
-        engine's points over the published curves."""
+        """Chung & Ooi's figures of Tests 4, 5, 6 and 8 (``PAPER_FIGURES``) for each group of
+        runs with that test's set-up on one of its materials: every engine's points over the
+        published curves."""
         out = []
-        for test, (fixed, x_label, graphs) in PAPER_TESTS.items():
-            groups: dict[float, list] = {}
+        for test, (x_label, graphs) in PAPER_FIGURES.items():
+            materials = {m[1:]: k for k, m in enumerate(CHUNG_OOI_MATERIALS[test])
+                         if (test, k) in CHUNG_OOI_BLOCKS}
+            groups: dict[int, list] = {}
             for r in runs:
                 p = self.resolve(r["params"])
-                if all(p.get(k) == v for k, v in fixed.items()) \
-                        and (test, p["youngs_modulus_Pa"]) in PAPER_BLOCKS:
-                    groups.setdefault(p["youngs_modulus_Pa"], []).append((r, p))
-            for modulus, members in groups.items():
+                k = materials.get((p["youngs_modulus_Pa"], p["poisson_ratio"],
+                                   p["density_kg_m3"]))
+                if k is not None and all(p.get(key) == v
+                                         for key, v in CHUNG_OOI_SETUPS[test].items()):
+                    groups.setdefault(k, []).append((r, p))
+            for k, members in groups.items():
                 if len({self._paper_x(test, p) for _, p in members}) < 2:
                     continue
+                modulus = CHUNG_OOI_MATERIALS[test][k][1]
                 for file, quantity, y_label, sign in graphs:
                     blocks = published_blocks(file)
                     curves = tuple(
                         Curve("paper", f"Chung & Ooi 2011: {name}", tuple(blocks[name][0]),
                               tuple(sign * blocks[name][1]), style="published")
-                        for name in PAPER_BLOCKS[test, modulus] if name in blocks)
+                        for name in CHUNG_OOI_BLOCKS[test, k] if name in blocks)
                     points = tuple((self._paper_x(test, p), r["engine"],
                                     self._paper_y(quantity, p, r.get("observables") or {}))
                                    for r, p in members)
