@@ -14,7 +14,12 @@ from case_runs import run_case
 
 from own_solver import tangential as tr
 from workbench.cases import get_case
-from workbench.cases.published import chung_ooi_test4, normalised_l1_error
+from workbench.cases.published import (
+    TEST4_ANGLES_DEG,
+    TEST4_SPEED_M_S,
+    chung_ooi_test4,
+    normalised_l1_error,
+)
 from workbench.engines import get_engine
 from workbench.engines.base import Unsupported
 from workbench.engines.lammps import LammpsEngine
@@ -160,8 +165,8 @@ def test_an_engine_refuses_a_rule_it_does_not_run_with_the_reason(engine, overri
 # --- own_solver's emulations against the real engines ------------------------------------------
 def _test4(angle_deg):
     a = math.radians(angle_deg)
-    return {"normal_velocity_m_s": repr(round(3.9 * math.cos(a), 6)),
-            "tangential_velocity_m_s": repr(round(3.9 * math.sin(a), 6))}
+    return {"normal_velocity_m_s": repr(round(TEST4_SPEED_M_S * math.cos(a), 6)),
+            "tangential_velocity_m_s": repr(round(TEST4_SPEED_M_S * math.sin(a), 6))}
 
 
 #: Chung & Ooi Test 6: Al alloy sphere R = 0.1 m at 0.2 m/s with pure spin on a rigid wall,
@@ -244,9 +249,6 @@ def test_each_engines_cap_explains_its_friction_impulse_in_damped_sliding(cli, t
     for name in ("tangential_restitution", "rebound_angular_velocity_rad_s"):
         assert (by["own", engine]["observables"][name]
                 == pytest.approx(by[engine, engine]["observables"][name], rel=0.005)), name
-
-
-TEST4_ANGLES_DEG = (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 70, 80, 85)
 
 
 def test_owns_default_rule_meets_the_published_test4_curves(tmp_path, measured):

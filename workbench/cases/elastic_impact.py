@@ -185,9 +185,11 @@ def normal_series(trajectory: Trajectory, scenario: Scenario) -> obs.NormalSerie
     return obs.pair_series(trajectory.particles, s1.id, s2.id, s1.radius_m, s2.radius_m)
 
 
-def impact_observables(trajectory: Trajectory, scenario: Scenario) -> dict[str, float]:
-    """contact_time_s, max_overlap_m, max_normal_force_N, rebound_ratio of the first contact."""
-    ser = normal_series(trajectory, scenario)
+def impact_observables(trajectory: Trajectory, scenario: Scenario,
+                       series: obs.NormalSeries | None = None) -> dict[str, float]:
+    """contact_time_s, max_overlap_m, max_normal_force_N, rebound_ratio of the first contact
+    (``series``: its :func:`normal_series`, where the caller has it)."""
+    ser = series if series is not None else normal_series(trajectory, scenario)
     t0, t1 = obs.contact_interval(ser.t_s, ser.overlap_m)
     nan = math.nan
     if not (math.isfinite(t0) and math.isfinite(t1)):

@@ -361,13 +361,13 @@ class ObliqueImpact(Case):
     def observe(self, trajectory: Trajectory, scenario: Scenario,
                 params: Mapping[str, Any]) -> dict[str, float]:
         nan = math.nan
-        normal = impact_observables(trajectory, scenario)
+        series = normal_series(trajectory, scenario)  # the wall's, or the pair's
+        normal = impact_observables(trajectory, scenario, series)
         out = dict.fromkeys((o.name for o in self.observables), nan)
         out["normal_restitution"] = normal["rebound_ratio"]
         out["contact_time_s"] = normal["contact_time_s"]
         sphere = scenario.spheres[0]
         rows = trajectory.sphere(sphere.id)
-        series = normal_series(trajectory, scenario)  # the wall's, or the pair's
         t0, t1 = obs.contact_interval(series.t_s, series.overlap_m)
         if not (math.isfinite(t0) and math.isfinite(t1)):
             return out
@@ -428,12 +428,12 @@ class ObliqueImpact(Case):
         runs with that test's set-up on one of its materials: every engine's points over the
         published curves."""
         out = []
+        resolved = [(r, self.resolve(r["params"])) for r in runs]
         for test, (x_label, graphs) in PAPER_FIGURES.items():
             materials = {m[1:]: k for k, m in enumerate(CHUNG_OOI_MATERIALS[test])
                          if (test, k) in CHUNG_OOI_BLOCKS}
             groups: dict[int, list] = {}
-            for r in runs:
-                p = self.resolve(r["params"])
+            for r, p in resolved:
                 k = materials.get((p["youngs_modulus_Pa"], p["poisson_ratio"],
                                    p["density_kg_m3"]))
                 if k is not None and all(p.get(key) == v

@@ -295,10 +295,11 @@ def _types(scenario: Scenario) -> dict[str, int]:
     return {name: k + 1 for k, name in enumerate(names)}
 
 
-def _contact_model(scenario: Scenario, e_engine: float, sphere_mat: Material, other: Material,
-                   r_star: float) -> ContactModel:
+def _contact_model(scenario: Scenario, e_engine: float, tangential: str, sphere_mat: Material,
+                   other: Material, r_star: float) -> ContactModel:
+    """The granular model of one contact class; ``tangential``: the Mindlin variant of the
+    scenario's history (a linear spring takes ``linear_history``)."""
     law = scenario.contact
-    tangential = LAMMPS_TANGENTIAL[engine_tangential_history(scenario, LammpsEngine)]
     e_x, nu_x = partner_material(sphere_mat.youngs_modulus_Pa, sphere_mat.poisson_ratio,
                                  other.youngs_modulus_Pa, other.poisson_ratio)
     e_star, g_star = lammps_moduli(e_x, nu_x)
@@ -372,6 +373,7 @@ def _plan(scenario: Scenario) -> LammpsPlan:
     law = scenario.contact
     if scenario.capillary is not None:
         raise Unsupported("LAMMPS pair granular has no liquid-bridge (capillary) model")
+    tangential = LAMMPS_TANGENTIAL[engine_tangential_history(scenario, LammpsEngine)]
     zeta = damping.damping_ratio(law.restitution, law.damping_law)
     e_engine = damping.engine_restitution(zeta)
     if e_engine is None:
@@ -387,7 +389,7 @@ def _plan(scenario: Scenario) -> LammpsPlan:
              for name in names}
 
     def model(sphere_mat: str, other: str, r_star: float) -> ContactModel:
-        return _contact_model(scenario, e_engine, scenario.material(sphere_mat),
+        return _contact_model(scenario, e_engine, tangential, scenario.material(sphere_mat),
                               scenario.material(other), r_star)
 
     pairs = tuple(PairModel(types[a], types[b], model(a, b, r_min[a] * r_min[b]
