@@ -185,6 +185,15 @@ def thornton_gamma(restitution):
     return np.sqrt(1.0 / (1.0 - (1.0 + e) ** 2 * np.exp(alpha)) - 1.0)
 
 
+def local_damping_restitution(alpha):
+    """The rebound of an undamped elastic contact under Cundall's local damping α
+    (F_d = −α|F| sign v): the force is (1+α)F while the sphere approaches and (1−α)F while it
+    leaves, so ½mv² = (1+α)W(δ_max) and ½mv′² = (1−α)W(δ_max) for any elastic law W:
+    e = √((1−α)/(1+α)) (0.8165 for α = 0.2). Why global damping does not belong on an
+    impact (the pitfalls suite)."""
+    return np.sqrt((1.0 - alpha) / (1.0 + alpha))
+
+
 def hooke_damping_coefficient(zeta, stiffness, effective_mass):
     """Linear dashpot c = 2ζ√(m* k) (N s/m): normal with k_n, tangential with k_t."""
     return 2.0 * zeta * np.sqrt(effective_mass * stiffness)

@@ -34,6 +34,16 @@ def shear_modulus(youngs_modulus, poisson_ratio):
     return np.asarray(youngs_modulus, dtype=np.float64) / (2.0 * (1.0 + np.asarray(poisson_ratio)))
 
 
+def lecture_normal_modulus(youngs_modulus, poisson_ratio):
+    """The E* the course's printed Hertz stiffness K_n = 2G*√(2R*)/(3(1−2ν*))√δ implies for
+    two bodies of one material (R*_lecture = 2R*): F = K_n δ = 4/3 · G/(1−2ν) · √R* δ^{3/2},
+    i.e. E*_lecture = G/(1−2ν), (1−ν)/(1−2ν) times the Hertz E* = G/(1−ν). Not used by the
+    solver's laws: it is the naive translation the pitfalls suite shows (docs/theory.md
+    #lecture-stiffness-against-hertz-and-mindlin)."""
+    poisson_ratio = np.asarray(poisson_ratio, dtype=np.float64)
+    return shear_modulus(youngs_modulus, poisson_ratio) / (1.0 - 2.0 * poisson_ratio)
+
+
 def normal_compliance(youngs_modulus, poisson_ratio):
     """(1 − ν²)/E, the body's share of 1/E* (0 for a rigid body)."""
     youngs_modulus = np.asarray(youngs_modulus, dtype=np.float64)

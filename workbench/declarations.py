@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from comparisons.declarations import CaseDeclaration, find_sweeps
+from comparisons.declarations import CaseDeclaration, PitfallDeclaration, find_sweeps
 from own_solver import strict_json
 
 from .cases import get_case
@@ -54,8 +54,15 @@ def declare(case_name: str, runs: Sequence[Mapping[str, Any]],
         figures = tuple(case.paper_figures([r for r in runs if r.get("status") == "ok"]))
     except (InputError, ArithmeticError, ValueError, KeyError, TypeError):
         figures = ()  # rows of another version of the case: nothing to draw
+    ran = {r["variant"] for r in runs}
+    pitfalls = []
+    for pitfall in case.pitfalls:
+        faithful, naive = (case.variant(case.resolve(v)) for v in case.pitfall_variants(pitfall))
+        if faithful in ran and naive in ran:
+            pitfalls.append(PitfallDeclaration(pitfall.name, pitfall.title, faithful, naive,
+                                               pitfall.observables, pitfall.reason))
     return CaseDeclaration(case.name, case.description, case.notes, tuple(variants),
-                           tuple(sweeps), figures)
+                           tuple(sweeps), figures, tuple(pitfalls))
 
 
 def declarations(runs: Sequence[Mapping[str, Any]],

@@ -33,6 +33,9 @@ MAX_STEPS = 1e10
 DAMPING_LAWS = ("standard", "clamp_corrected")
 #: ``native``: each engine keeps its own tangential spring (own_solver: its default rule)
 TANGENTIAL_HISTORY_CHOICES = ("native", *TANGENTIAL_HISTORIES)
+#: ``faithful``: each engine gets the input that means the scenario; ``naive``: what a user
+#: would write from that engine's manual for the same words (each adapter's ``naive``).
+TRANSLATIONS = ("faithful", "naive")
 
 
 def _vector(name: str, value: Sequence[float]) -> Vector:
@@ -308,10 +311,13 @@ class Scenario:
     max_contacts: int | None = None
     force_dt: bool = False
     labels: tuple[tuple[str, str], ...] = field(default=())
+    translation: str = "faithful"
 
     def __post_init__(self) -> None:
         if not self.spheres:
             raise InputError("spheres", (), "at least one sphere")
+        if self.translation not in TRANSLATIONS:
+            raise InputError("translation", self.translation, f"one of {TRANSLATIONS}")
         names = [m.name for m in self.materials]
         if len(set(names)) != len(names):
             raise InputError("materials", names, "unique material names")
@@ -373,7 +379,13 @@ class Scenario:
 
     # --- canonical form ------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        return _encode(dataclasses.asdict(self))
+        """Every field, except ``translation`` when it is the default (``faithful``): a
+        faithful scenario keeps the form, and so the run key, it had before naive translations
+        existed (``from_dict`` reads a missing one as faithful)."""
+        data = dataclasses.asdict(self)
+        if data["translation"] == "faithful":
+            del data["translation"]
+        return _encode(data)
 
     def canonical_json(self) -> str:
         """JSON with sorted keys and exact floats (repr), used for hashing and storage."""
@@ -401,6 +413,7 @@ class Scenario:
             max_contacts=d.get("max_contacts"),
             force_dt=d["force_dt"],
             labels=tuple(tuple(p) for p in d["labels"]),
+            translation=d.get("translation", "faithful"),
         )
 
     @classmethod

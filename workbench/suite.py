@@ -11,6 +11,9 @@ Test 5 (5 m/s normal, tangential speed over μ v_n from 0.5 to 14), Test 6 (pure
 X = 3.5 μ (1+e) v_n/(R ω₀) from 0.2 to 24), Test 7 (two spheres head-on with opposite spins,
 0.175–21 rad/s: their surfaces roll on each other), Test 8 (Test 6's spinning sphere against a
 sphere five times its radius held at rest).
+
+``pitfalls``: each case's pitfalls (``Case.pitfalls``, :mod:`.cases.pitfall`): the input a user
+would write from an engine's manual, or a modelling shortcut, beside the faithful variant.
 """
 
 from __future__ import annotations
@@ -95,12 +98,30 @@ def chung_ooi_suite() -> Suite:
             ("oblique_impact", test4 + test5 + test6 + test7 + test8)]
 
 
-SUITES: dict[str, Callable[[], Suite]] = {"default": default_suite, "chung-ooi": chung_ooi_suite}
+def pitfalls_suite() -> Suite:
+    """Every case's pitfalls (``Case.pitfalls``), each as its faithful and its naive variant
+    side by side; a variant two pitfalls share runs once."""
+    suite = []
+    for case in all_cases():
+        variants: list[dict[str, Any]] = []
+        seen: set[str] = set()
+        for pitfall in case.pitfalls:
+            for overrides in case.pitfall_variants(pitfall):
+                label = case.variant(case.resolve(overrides))
+                if label not in seen:
+                    seen.add(label)
+                    variants.append(dict(overrides))
+        if variants:
+            suite.append((case.name, variants))
+    return suite
+
+
+SUITES: dict[str, Callable[[], Suite]] = {"default": default_suite, "chung-ooi": chung_ooi_suite,
+                                          "pitfalls": pitfalls_suite}
 
 
 def named_suite(name: str) -> Suite:
     """The suite called ``name`` (InputError naming ``--suite`` and the known names)."""
     if name not in SUITES:
-        raise InputError("--suite", name, f"one of {', '.join(SUITES)}",
-                         "pitfalls (naive and faithful translations) is planned")
+        raise InputError("--suite", name, f"one of {', '.join(SUITES)}")
     return SUITES[name]()

@@ -184,9 +184,14 @@ def test_the_bundle_carries_the_packaged_driver_and_the_plan_as_data(engine):
     assert data["betan"] == p.betan and data["law"] == "hertz"
     assert data["spheres"][0]["center_m"] == list(sc.spheres[0].position_m)
     assert data["walls"] == [{"id": -1, "position_m": 0.0, "axis": 2, "sense": 1, "material": 1}]
-    # the data file holds exactly the plan's fields (the scenario travels in scenario.json)
+    # the data file holds exactly the plan's fields (the scenario travels in scenario.json),
+    # the naive translation's two only when they depart from the faithful input
     fields = {f.name for f in dataclasses.fields(YadePlan)} - {"scenario", "native"}
-    assert set(data) == fields | {"format"}
+    assert set(data) == fields - {"wall_hertzian", "en"} | {"format"}
+    naive = json.loads(engine.render(dataclasses.replace(sc, translation="naive")).files[
+        DATA_FILE])
+    assert set(naive) == fields | {"format"}
+    assert naive["wall_hertzian"] is False and naive["en"] == sc.contact.restitution
     assert engine.render(sc).files == bundle.files
 
 

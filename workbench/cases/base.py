@@ -37,6 +37,7 @@ from ..engines import ENGINE_NAMES
 from ..errors import InputError
 from ..scenario import (
     TANGENTIAL_HISTORY_CHOICES,
+    TRANSLATIONS,
     ContactLaw,
     Material,
     Scenario,
@@ -44,6 +45,7 @@ from ..scenario import (
 )
 from ..trajectory import Trajectory
 from . import theory as th
+from .pitfall import Pitfall
 
 __all__ = ["Parameter", "Observable", "Tolerance", "Reference", "Case", "common_parameters",
            "COMMON_PARAMETER_NAMES"]
@@ -233,6 +235,10 @@ def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
            "instability)", kind="bool"),
         _p("duration_s", None, "s", "simulated time (auto: the case's choice)", low=0.0,
            low_open=True, optional=True),
+        _p("translation", "faithful", "", "faithful: each engine is given the input that means "
+           "this scenario; naive: the input a user would write from that engine's manual for "
+           "the same words (its default wall, damping mapping, clamping; the pitfalls suite)",
+           kind="choice", choices=TRANSLATIONS),
     )
     unknown = set(defaults) - {p.name for p in base}
     if unknown:
@@ -243,6 +249,11 @@ def common_parameters(**defaults: Any) -> tuple[Parameter, ...]:
 
 COMMON_PARAMETER_NAMES = tuple(p.name for p in common_parameters())
 
+#: Why a naive run's theory checks are not pass/fail: the pitfalls table judges it instead.
+NAIVE_REASON = ("naive translation (each engine's manual defaults): a pitfall demonstration, "
+                "judged against the faithful variant in the report's pitfalls table")
+#: A naive translation's run lasts this many times the case's default duration.
+NAIVE_DURATION_FACTOR = 2.0
 #: The default time step never exceeds this fraction of dt_crit.
 MAX_DEFAULT_DT_FRACTION = 0.5
 #: The default time step keeps the half-step dashpot's error in e below this (``default_dt``).
@@ -271,6 +282,8 @@ class Case:
     not_measured: Mapping[str, str] = {}
     #: Teaching variants (``--set`` overrides) the default suite may add to the default one.
     teaching_variants: tuple[Mapping[str, str], ...] = ()
+    #: What the pitfalls suite runs: naive inputs beside faithful ones (:mod:`.pitfall`).
+    pitfalls: tuple[Pitfall, ...] = ()
     #: The report's physics notes: what happens, and the formulas of the references.
     notes: Notes = Notes("")
     #: The default time step resolves ``time_scale(params)`` with this many steps.
@@ -403,13 +416,22 @@ class Case:
         parameter that set it) unless ``force_dt=true``."""
         return self.plan(params)[0]
 
+    def run_duration(self, params: Mapping[str, Any], dt_s: float) -> float:
+        """``duration_s``, else the case's default — doubled for a naive translation, whose
+        contact may last longer than the physics it misses (a wall of half the stiffness:
+        1.32 × t_c) and must still end inside the run."""
+        if params["duration_s"]:
+            return params["duration_s"]
+        factor = NAIVE_DURATION_FACTOR if params["translation"] == "naive" else 1.0
+        return factor * self.default_duration(params, dt_s)
+
     def plan(self, params: Mapping[str, Any]) -> tuple[Scenario, timestep.TimeStepEstimate]:
         """:meth:`build` and the critical-step estimate it checked against (computed once)."""
         params = self.resolve(params)
         source = None
         try:
             dt, est, source = self.time_step(params)
-            duration = params["duration_s"] or self.default_duration(params, dt)
+            duration = self.run_duration(params, dt)
             scenario = self._scenario(params, dt, duration, self.output_every(params, dt))
         except InputError as exc:
             raise self._blame(exc, params, source) from exc
@@ -468,6 +490,11 @@ class Case:
     def tolerance_for(self, observable: str, params: Mapping[str, Any]) -> Tolerance:
         return self.tolerances[observable]
 
+    def outside_theory(self, params: Mapping[str, Any]) -> str:
+        """Why no observable of this variant is judged against its closed form ('' when they
+        are): a naive translation, or a case's parameter its references do not cover."""
+        return NAIVE_REASON if self.resolve(params)["translation"] == "naive" else ""
+
     def model_differences(self, params: Mapping[str, Any],
                           models: Mapping[str, Any]) -> Mapping[str, str]:
         """observable -> reason, for the observables an engine with these declared models
@@ -482,7 +509,10 @@ class Case:
         params = self.resolve(params)
         variant = variant or self.variant(params)
         refs = self.theory(params)
-        diffs = self.model_differences(params, models or {})
+        diffs = dict(self.model_differences(params, models or {}))
+        outside = self.outside_theory(params)
+        if outside:
+            diffs = {o.name: outside for o in self.observables}
         pairs = [(o.name, refs.get(o.name, Reference(math.nan, valid=False,
                                                      reason="no reference")))
                  for o in self.observables] + self.extra_references(params)
@@ -548,6 +578,11 @@ class Case:
                                  _label(name, units[name]), tuple(found))
                 for name, found in curves.items()]
 
+    def pitfall_variants(self, pitfall: Pitfall) -> tuple[dict[str, Any], dict[str, Any]]:
+        """The (faithful, naive) ``--set`` overrides of one of the case's pitfalls."""
+        faithful = dict(pitfall.faithful)
+        return faithful, {**faithful, **pitfall.naive(self.resolve(faithful))}
+
     def paper_figures(self, runs: Sequence[Mapping[str, Any]]) -> list[FigureDeclaration]:
         """Figures in a published paper's axes across the runs (summary rows of this case):
         every engine's points over the published curve. None by default."""
@@ -559,6 +594,8 @@ class Case:
         given), as data for the results."""
         scenario = scenario if scenario is not None else self.build(params)
         focus = self.focus(scenario, params)
+        if focus is not None and self.resolve(params)["translation"] == "naive":
+            focus = replace(focus, not_comparable=NAIVE_REASON)
         return VariantDeclaration(variant, focus,
                                   tuple(self.theory_curves(self.resolve(params), scenario, focus)))
 
@@ -573,7 +610,7 @@ class Case:
         """Derived numbers for ``workbench explain``: time step, critical step, steps, theory."""
         params = self.resolve(params)
         dt, est, source = self.time_step(params)
-        duration = params["duration_s"] or self.default_duration(params, dt)
+        duration = self.run_duration(params, dt)
         refs = self.theory(params)
         return _json_safe({
             "case": self.name, "variant": self.variant(params),

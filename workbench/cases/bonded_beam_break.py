@@ -201,7 +201,7 @@ class BondedBeamBreak(Case):
             contact=contact_law(p), dt_s=dt_s, duration_s=duration_s, output_every=output_every,
             bonds=bonds, bond_material=bm, loads=(load,), local_damping=p["global_damping"],
             max_overlap_m=p["bond_tensile_strength_Pa"] / p["bond_youngs_modulus_Pa"] * 2.0 * r,
-            force_dt=p["force_dt"], labels=(("case", self.name),))
+            force_dt=p["force_dt"], translation=p["translation"], labels=(("case", self.name),))
 
     # --- observables and references ------------------------------------------------------
     def observe(self, trajectory: Trajectory, scenario: Scenario,

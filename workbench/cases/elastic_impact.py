@@ -45,6 +45,7 @@ from .base import (
     sphere_material,
     wall_material,
 )
+from .pitfall import Pitfall, naive_translation
 
 #: The gap at release is closed in this fraction of the contact time.
 PRE_CONTACT = 0.1
@@ -70,6 +71,9 @@ class ElasticImpact(Case):
                   choices=("sphere_sphere", "sphere_wall")),
         Parameter("velocity_m_s", 10.0, "m/s", "approach speed of each sphere", low=0.0,
                   low_open=True, high=PHYSICAL["speed"]),
+        Parameter("global_damping", 0.0, "1", "Cundall local damping coefficient of the "
+                  "spheres (an impact has none: the pitfalls suite sets one to show why)",
+                  low=0.0, high=1.0, high_open=True),
     )
     observables = (
         Observable("contact_time_s", "s", "time between the interpolated zero crossings of "
@@ -90,6 +94,41 @@ class ElasticImpact(Case):
         {"geometry": "sphere_wall"},
         {"normal_model": "hooke", "normal_stiffness_N_m": "30000000.0"},
         {"dt_fraction": "1.5", "force_dt": "true"},
+    )
+    pitfalls = (
+        Pitfall("lecture-hertz", "the lecture's Hertz stiffness: (1−2ν*) for (1−ν*)",
+                ("contact_time_s", "max_normal_force_N"),
+                "the course notes print K_n = 2G*√(2R*)/(3(1−2ν*))√δ, stiffer than Hertz by "
+                "(1−ν)/(1−2ν) (1.33 at ν = 0.2: t_c 0.89×, F_max 1.12×); an engine whose "
+                "manual states Hertz is right here", naive_translation),
+        Pitfall("wall-material", "a wall given the sphere's own material, or a default wall "
+                "geometry", ("contact_time_s", "max_normal_force_N"),
+                "a wall of the sphere's own E has half the rigid wall's E*: t_c 2^(2/5) = 1.32×"
+                "; a wall geometry that takes the sphere's radius for its own (R* = R/2): t_c "
+                "2^(1/5) = 1.149×", naive_translation, {"geometry": "sphere_wall"}),
+        Pitfall("hooke-from-hertz", "a Hooke spring k_n from a Hertz E",
+                ("contact_time_s", "max_normal_force_N"),
+                "k_n chosen so that the linear spring reaches the Hertz overlap at the impact "
+                "speed (a Hooke model's k from E at that characteristic velocity) still lasts "
+                "π/2.943 = 1.067× as long and peaks at 0.8× the force: a linear law is not "
+                "Hertz at any k", lambda p: {"normal_model": "hooke",
+                                             "normal_stiffness_N_m": _hooke_from_hertz(p)}),
+        Pitfall("step-above-critical", "a time step above the critical one",
+                ("contact_time_s", "rebound_ratio"),
+                "above dt_crit = 2/ω the Verlet step amplifies the contact's oscillation: the "
+                "run blows up (or, on an engine that does not stop, returns garbage)",
+                lambda p: {"dt_fraction": "1.5", "force_dt": "true"}),
+        Pitfall("global-damping", "global damping on an impact",
+                ("rebound_ratio", "contact_time_s"),
+                "Cundall's local damping (0.2, a DEM integrator's common default) removes a "
+                "share of every force's work: it is for quasi-static loading and takes an "
+                "impact's rebound with it", lambda p: {"global_damping": "0.2"}),
+        Pitfall("density-scaling", "density scaling on a dynamic case",
+                ("contact_time_s", "max_normal_force_N"),
+                "density scaling ×30 (the quasi-static trick that buys a 5.5× time step) "
+                "multiplies the inertia: an impact's t_c grows by 30^(2/5) = 3.9× and its peak "
+                "force by 30^(3/5) = 7.7×; only a quasi-static load may be scaled",
+                lambda p: {"density_kg_m3": repr(30.0 * p["density_kg_m3"])}),
     )
     notes = Notes(
         physics="Two identical spheres approach head-on, each at v (relative speed 2v), or one "
@@ -161,7 +200,15 @@ class ElasticImpact(Case):
             dt_s=dt_s, duration_s=duration_s, output_every=output_every, walls=walls,
             gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]),
             max_overlap_m=impact_numbers(p, p["geometry"], speed).max_overlap_m,
-            force_dt=p["force_dt"], labels=(("case", self.name),))
+            force_dt=p["force_dt"], local_damping=p["global_damping"],
+            translation=p["translation"], labels=(("case", self.name),))
+
+    def outside_theory(self, params):
+        p = self.resolve(params)
+        if p["global_damping"] > 0.0:
+            return (f"global_damping = {p['global_damping']:g}: the closed forms have no "
+                    "global damping")
+        return super().outside_theory(p)
 
     # --- observables ---------------------------------------------------------------------
     def observe(self, trajectory: Trajectory, scenario: Scenario,
@@ -172,6 +219,17 @@ class ElasticImpact(Case):
         p = self.resolve(params)
         speed, _ = self._speeds(p)
         return impact_references(p, p["geometry"], speed)
+
+
+def _hooke_from_hertz(p: Mapping[str, Any]) -> str:
+    """The ``hooke-from-hertz`` pitfall's k_n (``--set`` text) for the resolved parameters:
+    the linear spring that stores the impact's energy ½ m* v² at the Hertz impact's largest
+    overlap, k_n = m* v²/δ_max² (what LIGGGHTS ``model hooke`` derives from E at its
+    characteristic velocity, docs/engines.md#liggghts-hooke-model)."""
+    speed, _ = ElasticImpact()._speeds(p)
+    m_star = contact_constants(p, p["geometry"]).m_star
+    overlap = impact_numbers(p, p["geometry"], speed).max_overlap_m
+    return repr(float(m_star * speed**2 / overlap**2))
 
 
 def normal_series(trajectory: Trajectory, scenario: Scenario) -> obs.NormalSeries:

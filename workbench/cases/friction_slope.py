@@ -150,6 +150,7 @@ class FrictionSlope(Case):
             walls=(Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),),
             gravity_m_s2=(g * math.sin(th_), 0.0, -g * math.cos(th_)),
             max_overlap_m=self.static_overlap(p), force_dt=p["force_dt"],
+            translation=p["translation"],
             labels=(("case", self.name),))
 
     # --- observables and references ---------------------------------------------------------
@@ -159,7 +160,7 @@ class FrictionSlope(Case):
 
     def _duration(self, p: Mapping[str, Any]) -> float:
         dt, _, _ = self.time_step(p)
-        return p["duration_s"] or self.default_duration(p, dt)
+        return self.run_duration(p, dt)
 
     def theory(self, params):
         p = self.resolve(params)

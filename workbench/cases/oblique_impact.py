@@ -355,7 +355,7 @@ class ObliqueImpact(Case):
             dt_s=dt_s, duration_s=duration_s, output_every=output_every, walls=walls,
             gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]),
             max_overlap_m=impact_numbers(p, p["geometry"], self._normal_speed(p)).max_overlap_m,
-            force_dt=p["force_dt"], labels=(("case", self.name),))
+            force_dt=p["force_dt"], translation=p["translation"], labels=(("case", self.name),))
 
     # --- observables ---------------------------------------------------------------------
     def observe(self, trajectory: Trajectory, scenario: Scenario,

@@ -49,6 +49,7 @@ from .base import (
     wall_material,
 )
 from .elastic_impact import impact_observables
+from .pitfall import Pitfall, naive_translation
 
 POST_CONTACT = 0.2
 #: The teaching sweep: e = 0.1 ... 1 at zero gravity in three arms — tension allowed with the
@@ -92,6 +93,24 @@ class RestitutionDrop(Case):
         {"restitution": "0.2"},
         {"restitution": "0.8"},
         {"normal_model": "hooke", "normal_stiffness_N_m": "60000000.0"},
+    )
+    pitfalls = (
+        Pitfall("standard-under-clamp", "standard damping under clamping",
+                ("restitution_measured",),
+                "the ln-e law ζ(e) assumes the dashpot may pull at the end of contact; clamped "
+                "at F_n ≥ 0 the same ζ rebounds with 0.5503 for e = 0.5 (Schwager & Pöschel): "
+                "the clamp needs the corrected ζ*",
+                lambda p: {"damping_law": "standard"}),
+        Pitfall("default-tension", "the dashpot's pull left on (an engine's default without "
+                "its clamp switch)", ("restitution_measured",),
+                "with the force clamped the standard ζ(0.5) rebounds with 0.5503; an engine "
+                "whose default lets the dashpot pull gives 0.5 instead, and an e handed to a "
+                "fit of the clamped inverse means the clamp-corrected e",
+                naive_translation, {"damping_law": "standard"}),
+        Pitfall("naive-drop", "the drop as each manual writes it",
+                ("restitution_measured", "contact_time_s"),
+                "each engine's manual defaults for the same words (see its row): the wall's "
+                "material, the damping mapping, the clamp", naive_translation),
     )
     notes = Notes(
         physics="A sphere falls onto a wall. The dashpot is set from the restitution e by the "
@@ -167,7 +186,7 @@ class RestitutionDrop(Case):
             output_every=output_every,
             walls=(Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "wall"),),
             gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]), max_overlap_m=imp.max_overlap_m,
-            force_dt=p["force_dt"], labels=(("case", self.name),))
+            force_dt=p["force_dt"], translation=p["translation"], labels=(("case", self.name),))
 
     def observe(self, trajectory: Trajectory, scenario: Scenario,
                 params: Mapping[str, Any]) -> dict[str, float]:

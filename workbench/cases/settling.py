@@ -261,7 +261,7 @@ class Settling(Case):
             output_every=output_every, walls=walls,
             gravity_m_s2=(0.0, 0.0, -p["gravity_m_s2"]),
             max_overlap_m=self.expected_overlap(p), max_contacts=MAX_CONTACTS,
-            force_dt=p["force_dt"],
+            force_dt=p["force_dt"], translation=p["translation"],
             labels=(("case", self.name),))
 
     # --- time ----------------------------------------------------------------------------

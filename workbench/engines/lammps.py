@@ -62,13 +62,28 @@ import pandas as pd
 
 from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.loads import hinge_terms
-from own_solver.materials import contact_moduli
+from own_solver.materials import contact_moduli, effective_mass, effective_radius, sphere_mass
 from own_solver.tangential import TangentialRule, mindlin_stiffness
 
 from .. import damping
+from ..equivalents import (
+    DAMPING,
+    E_STAR,
+    G_STAR,
+    M_STAR,
+    R_STAR,
+    STIFFNESS,
+    ZETA,
+    Contact,
+    Equivalents,
+    contact_values,
+    evaluation_overlap,
+    restitution_rule,
+)
 from ..errors import InputError, ParseError, UnstableRun
 from ..scenario import Material, Scenario
 from ..trajectory import Trajectory, mechanical_energy
+from . import naive
 from .base import (
     Engine,
     InputBundle,
@@ -487,6 +502,58 @@ def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, i
     return out
 
 
+def _equivalents(p: LammpsPlan, contact: Contact) -> Equivalents:
+    """What LAMMPS makes of the plan's granular models for one contact
+    (docs/engines.md#lammps-wall-materials, #lammps-granular-model-and-damping): E* and G* of
+    the one (E, ν) a model is given, as if both bodies were of it; R* and meff from the atoms
+    (a wall is flat and immovable; only ``fix freeze``, which the adapter does not use, would
+    make a sphere infinitely heavy); ζ from the handed e by the standard ln-e law."""
+    sphere = next(s for s in p.spheres if s.id == contact.sphere_id)
+    r_i = sphere.diameter_m / 2.0
+    m_i = float(sphere_mass(r_i, sphere.density_kg_m3))
+    if contact.with_wall:
+        wall = next(w for w in p.walls if w.wall_id == contact.wall_id and w.type == sphere.type)
+        model, where = wall.model, f"the wall fix {wall.fix_id}"
+        r_star, m_star = r_i, m_i
+        r_rule = "a wall is flat: R* = R of the atom"
+        m_rule = "a wall does not move: meff = m of the atom"
+    else:
+        partner = next(s for s in p.spheres if s.id == contact.partner_id)
+        types = sorted((sphere.type, partner.type))
+        model = next(m.model for m in p.pairs if [m.i, m.j] == types)
+        where = f"pair_coeff {types[0]} {types[1]}"
+        r_j = partner.diameter_m / 2.0
+        m_j = float(sphere_mass(r_j, partner.density_kg_m3))
+        r_star = float(effective_radius(1.0 / r_i, 1.0 / r_j))
+        m_star = float(effective_mass(1.0 / m_i, 1.0 / m_j, 1.0 / m_i, 1.0 / m_j))
+        r_rule = "R* = R_i R_j/(R_i + R_j) of the two atoms"
+        m_rule = ("meff = m_i m_j/(m_i + m_j) of the two atoms, a fixed one included (it is "
+                  "only left out of the integration; no fix freeze)")
+    hertz = model.normal == "hertz"
+    zeta = damping.zeta_standard(model.restitution)
+    overlap = evaluation_overlap(p.scenario, contact)
+    if hertz:
+        values = contact_values(False, overlap, e_star=model.e_eff, g_star=model.g_eff,
+                                r_star=r_star, m_star=m_star, zeta=zeta)
+    else:
+        values = contact_values(True, overlap, r_star=r_star, m_star=m_star, zeta=zeta,
+                                stiffness=model.normal_stiffness)
+    rules = {
+        E_STAR: (f"{where} is handed one E = {model.youngs_modulus:.6g} Pa, ν = "
+                 f"{model.poisson_ratio:g}, taken as a same-material partner: "
+                 "E* = E/(2(1−ν²))"),
+        G_STAR: "G* = E/(4(2−ν)(1+ν)) of that same E, ν",
+        R_STAR: r_rule,
+        M_STAR: m_rule,
+        STIFFNESS: ("hertz/material: S_n = 3/2·k_nd = 2E*√(R*δ)" if hertz else
+                    f"hooke is handed k_n = {model.normal_stiffness:.6g} N/m itself"),
+        DAMPING: ("damping coeff_restitution: η_n = 2√(5/6)·ζ(e)·√(S_n meff)" if hertz else
+                  "damping coeff_restitution: η_n = 2ζ(e)√(meff k_n)"),
+        ZETA: restitution_rule("coeff_restitution", model.restitution, p.scenario),
+    }
+    return Equivalents(values, {"coeff_restitution": float(model.restitution)}, rules)
+
+
 # --- render: the plan as text ----------------------------------------------------------------
 
 def _model_text(m: ContactModel) -> dict:
@@ -685,8 +752,14 @@ class LammpsEngine(Engine):
                 + [f for f in FEATURES if f != "bonds" or "BPM" in packages] + caps)
 
     # --- plan and render (pure) ------------------------------------------------------------
+    def naive_input(self, scenario: Scenario) -> naive.NaiveInput:
+        """From the LAMMPS manual: the wall fix given the particle's E and ν, e handed to
+        ``damping coeff_restitution`` as it is, and no ``limit_damping`` (its default)."""
+        return naive.combine(scenario, naive.wall_of_sphere_material, naive.standard_damping,
+                             lambda s: naive.default_tension(s, "limit_damping"))
+
     def plan(self, scenario: Scenario) -> LammpsPlan:
-        return _plan(scenario)
+        return naive.translate(scenario, self.naive_input, _plan)
 
     def supports(self, scenario: Scenario) -> Support:
         """The plan's answer, then the build's: bonds need the BPM package."""
@@ -696,6 +769,10 @@ class LammpsEngine(Engine):
             if packages and "BPM" not in packages:
                 return Support(False, "this LAMMPS build lacks the BPM package (bonds)")
         return support
+
+    def contact_equivalents(self, plan: Plan, contact: Contact) -> Equivalents:
+        assert isinstance(plan, LammpsPlan)
+        return _equivalents(plan, contact)
 
     def render_plan(self, plan: Plan) -> InputBundle:
         assert isinstance(plan, LammpsPlan)

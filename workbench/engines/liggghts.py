@@ -72,14 +72,29 @@ import pandas as pd
 
 from own_solver.damping import zeta_from_restitution
 from own_solver.loads import hinge_terms
-from own_solver.materials import contact_moduli
+from own_solver.materials import contact_moduli, effective_radius, sphere_mass
 from own_solver.normal import hertz_force
 from own_solver.tangential import TangentialRule
 
 from .. import damping
+from ..equivalents import (
+    DAMPING,
+    E_STAR,
+    G_STAR,
+    M_STAR,
+    R_STAR,
+    STIFFNESS,
+    ZETA,
+    Contact,
+    Equivalents,
+    contact_values,
+    evaluation_overlap,
+    restitution_rule,
+)
 from ..errors import EngineRunError, ParseError, UnstableRun
 from ..scenario import Scenario
 from ..trajectory import Trajectory, mechanical_energy
+from . import naive
 from .base import Engine, InputBundle, Plan, Unsupported, engine_tangential_history, scenario_file
 from .logs import stepping_time_from_log
 from .process import RunRecord, output_tail, probe
@@ -450,6 +465,66 @@ def _native(p: LiggghtsPlan) -> dict[str, float | str]:
     return out
 
 
+def _equivalents(p: LiggghtsPlan, contact: Contact) -> Equivalents:
+    """What LIGGGHTS makes of the plan's atom types and coefficients for one contact
+    (docs/engines.md#liggghts-wall-materials, #liggghts-hertz-model, #liggghts-hooke-model):
+    Y*, G* mixed from the two types by the standard sums, R* and meff from the atoms (a wall or
+    a frozen atom counts as infinitely heavy), damping from coefficientRestitution by the
+    standard ln-e law (Hertz) or gamman times meff (hooke/stiffness)."""
+    ids = [s.id for s in p.scenario.spheres]
+    atom = p.atoms[ids.index(contact.sphere_id)]
+    own_type = p.types[atom.type - 1]
+    r_i = atom.diameter_m / 2.0
+    m_i = float(sphere_mass(r_i, atom.density_kg_m3))
+    frozen = set(p.fixed_atoms)
+    if contact.with_wall:
+        wall = next(w for w in p.walls if w.id == contact.wall_id)
+        other = p.types[wall.type - 1]
+        r_star, m_star = r_i, m_i
+        r_rule = "a wall contact takes R* = r_i, the atom's radius"
+        m_rule = "a wall contact takes meff = m_i, the atom's mass"
+    else:
+        partner = p.atoms[ids.index(contact.partner_id)]
+        other = p.types[partner.type - 1]
+        r_j = partner.diameter_m / 2.0
+        m_j = float(sphere_mass(r_j, partner.density_kg_m3))
+        r_star = float(effective_radius(1.0 / r_i, 1.0 / r_j))
+        m_star = _effective_mass(m_i, atom.atom_id in frozen, m_j, partner.atom_id in frozen)
+        r_rule = "R* = r_i r_j/(r_i + r_j) of the two atoms"
+        m_rule = ("meff = m_i m_j/(m_i + m_j); a frozen atom (fix freeze) counts as infinitely "
+                  "heavy, so meff is the moving partner's mass")
+    overlap = evaluation_overlap(p.scenario, contact)
+    rules = {R_STAR: r_rule, M_STAR: m_rule}
+    if p.hertz:
+        y_star, g_star = contact_moduli(own_type.youngs_Pa, own_type.poisson, other.youngs_Pa,
+                                        other.poisson)
+        values = contact_values(False, overlap, e_star=y_star, g_star=g_star, r_star=r_star,
+                                m_star=m_star, zeta=damping.zeta_standard(p.e_engine))
+        rules.update({
+            E_STAR: (f"mixes type {own_type.index} ({own_type.label}: youngsModulus = "
+                     f"{own_type.youngs_Pa:.6g} Pa, poissonsRatio = {own_type.poisson:g}) with "
+                     f"type {other.index} ({other.label}: {other.youngs_Pa:.6g} Pa, "
+                     f"{other.poisson:g}) by the standard compliance sums"),
+            G_STAR: "the standard sums of the two types' shear compliances",
+            STIFFNESS: "model hertz: S_n = 2Y*√(R*δ) of its Y* and R*",
+            DAMPING: "γ_n = 2√(5/6)·β·√(S_n meff), β from coefficientRestitution",
+            ZETA: restitution_rule("coefficientRestitution", p.e_engine,
+                                                p.scenario),
+        })
+        return Equivalents(values, {"coefficientRestitution": float(p.e_engine)}, rules)
+    gamman = p.gamman[atom.type - 1][other.index - 1]
+    values = contact_values(True, overlap, r_star=r_star, m_star=m_star, stiffness=p.kn,
+                            damping_N_s_m=gamman * m_star)
+    rules.update({
+        STIFFNESS: f"model hooke/stiffness is handed kn = {p.kn:.6g} N/m itself",
+        DAMPING: (f"gamman = {gamman:.6g} 1/s of the type pair, which LIGGGHTS multiplies by "
+                  "the contact's meff"),
+        ZETA: "is handed no restitution (hooke/stiffness): ζ = c_n/(2√(meff k_n)) of its "
+              "gamman times meff",
+    })
+    return Equivalents(values, {"gamman": float(gamman)}, rules)
+
+
 # --- templates -------------------------------------------------------------------------------
 def _environment() -> jinja2.Environment:
     return template_environment("liggghts")
@@ -597,8 +672,17 @@ class LiggghtsEngine(Engine):
             "no-mesh-walls"]
 
     # --- plan and render (pure) ----------------------------------------------------------------
+    def naive_input(self, scenario: Scenario) -> naive.NaiveInput:
+        """From the LIGGGHTS manual: one material for every atom type (the wall too),
+        ``coefficientRestitution`` = e, and ``limitForce`` off (its default)."""
+        return naive.combine(scenario, naive.wall_of_sphere_material, naive.standard_damping,
+                             lambda s: naive.default_tension(s, "limitForce on"))
+
     def plan(self, scenario: Scenario) -> LiggghtsPlan:
         """Map the scenario onto atom types and LIGGGHTS parameters, or raise Unsupported."""
+        return naive.translate(scenario, self.naive_input, self._plan)
+
+    def _plan(self, scenario: Scenario) -> LiggghtsPlan:
         _refuse_models(scenario)
         law = scenario.contact
         hertz = law.normal_model == "hertz"
@@ -630,6 +714,9 @@ class LiggghtsEngine(Engine):
             dt_s=float(scenario.dt_s), n_steps=n_steps,
             output_every=int(scenario.output_every), thermo_every=max(1, n_steps // 20))
         return dataclasses.replace(p, native=_native(p))
+
+    def contact_equivalents(self, plan: LiggghtsPlan, contact: Contact) -> Equivalents:
+        return _equivalents(plan, contact)
 
     def render_plan(self, plan: LiggghtsPlan) -> InputBundle:
         context = _context(plan)

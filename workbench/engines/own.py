@@ -18,17 +18,36 @@ from pathlib import Path
 
 import own_solver as dem
 from own_solver import io as own_io
-from own_solver.materials import contact_moduli, effective_mass, effective_radius
+from own_solver.materials import (
+    contact_moduli,
+    effective_mass,
+    effective_modulus,
+    effective_radius,
+)
 from own_solver.normal import normal_dashpot_coefficient, normal_spring
+from own_solver.system import build_system
 from own_solver.tangential import mindlin_stiffness
 
 from .. import __version__
 from ..damping import damping_ratio
 from ..digest import tree_digest
+from ..equivalents import (
+    DAMPING,
+    E_STAR,
+    G_STAR,
+    M_STAR,
+    R_STAR,
+    STIFFNESS,
+    ZETA,
+    Contact,
+    Equivalents,
+    contact_values,
+    evaluation_overlap,
+)
 from ..errors import ParseError, UnstableRun
 from ..scenario import Scenario, to_model
 from ..trajectory import Trajectory
-from . import get_engine
+from . import get_engine, naive
 from .base import Availability, Engine, InputBundle, ModelChoice, Plan, history_of, scenario_file
 from .process import RunRecord
 
@@ -97,6 +116,52 @@ def _contact_constants(scenario: Scenario) -> dict[str, float]:
     return out
 
 
+def _equivalents(p: OwnPlan, contact: Contact) -> Equivalents:
+    """What own_solver builds from the model it is given for one contact: its System's
+    compliances, inverse radii and inverse masses (own_solver.system.build_system: a wall and
+    a fixed sphere have 1/R or 1/m = 0) combined by own_solver.materials, and the ζ it derives
+    from the model's restitution and damping law itself."""
+    system = build_system(p.model)
+    i = [int(k) for k in p.model.spheres.id].index(contact.sphere_id)
+    if contact.with_wall:
+        j = system.n_spheres + [w.id for w in p.scenario.walls].index(contact.wall_id)
+    else:
+        j = [int(k) for k in p.model.spheres.id].index(contact.partner_id)
+    law = p.model.contact
+    hooke = system.law.hooke
+    e_star = float(effective_modulus(system.body_normal_compliance[i],
+                                     system.body_normal_compliance[j]))
+    g_star = float(effective_modulus(system.body_shear_compliance[i],
+                                     system.body_shear_compliance[j]))
+    r_star = float(effective_radius(system.body_inverse_radius[i], system.body_inverse_radius[j]))
+    m_star = float(effective_mass(system.body_inverse_mass[i], system.body_inverse_mass[j],
+                                  system.body_true_inverse_mass[i],
+                                  system.body_true_inverse_mass[j]))
+    values = contact_values(hooke, evaluation_overlap(p.scenario, contact), e_star=e_star,
+                            g_star=g_star, r_star=r_star, m_star=m_star, zeta=system.law.zeta,
+                            stiffness=system.law.normal_stiffness if hooke else None)
+    materials = [p.model.materials[k] for k in (
+        p.model.spheres.material[i],
+        p.model.walls[j - system.n_spheres].material if contact.with_wall
+        else p.model.spheres.material[j])]
+    moduli = " against ".join("rigid" if math.isinf(m.youngs_modulus_Pa) else
+                              f"E = {m.youngs_modulus_Pa:.6g} Pa, ν = {m.poisson_ratio:g}"
+                              for m in materials)
+    rules = {
+        E_STAR: f"own_solver.materials.contact_moduli of the model's materials ({moduli})",
+        G_STAR: "the shear compliances of the same materials",
+        R_STAR: "own_solver.materials.effective_radius (a wall: 1/R = 0)",
+        M_STAR: "own_solver.materials.effective_mass (a wall or a fixed sphere: 1/m = 0)",
+        STIFFNESS: ("the model's k_n" if hooke else
+                    "own_solver.normal.hertz_tangent_stiffness of its E*, R*"),
+        DAMPING: "own_solver.normal.normal_dashpot_coefficient of its ζ",
+        ZETA: (f"is handed restitution = {law.restitution:g} with damping_law="
+               f"{law.damping_law} and computes ζ = {system.law.zeta:.6g} itself "
+               "(own_solver.damping.damping_ratio)"),
+    }
+    return Equivalents(values, {"restitution": float(law.restitution)}, rules)
+
+
 class OwnEngine(Engine):
     name = "own"
     display_name = "own_solver"
@@ -143,13 +208,22 @@ class OwnEngine(Engine):
             "energy-ledger"]
 
     # --- plan and render (pure) ----------------------------------------------------------------
+    def naive_input(self, scenario: Scenario) -> naive.NaiveInput:
+        """What a student writes from the course notes: the lecture's printed Hertz stiffness
+        and e through the standard ln-e law (the clamp as the scenario says)."""
+        return naive.combine(scenario, naive.lecture_hertz, naive.standard_damping)
+
     def plan(self, scenario: Scenario) -> OwnPlan:
         """own_solver runs every scenario the workbench can state, under its own tangential
         rule or the one an engine adapter declares (``tangential_rule=NAME``); it refuses only
         a history that engine's code lacks."""
+        return naive.translate(scenario, self.naive_input, self._plan)
+
+    def _plan(self, scenario: Scenario) -> OwnPlan:
         law = scenario.contact
-        name = self.name if law.tangential_rule == "native" else law.tangential_rule
-        engine = self if name == self.name else get_engine(name)
+        # the rule is the adapter's: an alias of own (own-b) runs own's rule, not a rule "own-b"
+        name = self.adapter if law.tangential_rule == "native" else law.tangential_rule
+        engine = self if name == self.adapter else get_engine(name)
         history = history_of(engine.tangential_rule, law.tangential_history,
                              engine.display_name, engine.tangential_source)
         rule = engine.tangential_rule
@@ -157,6 +231,9 @@ class OwnEngine(Engine):
                   "tangential_cap": rule.cap, "tangential_frame": rule.frame,
                   "tangential_levers": rule.levers, "friction_limit": rule.limit}
         return OwnPlan(scenario=scenario, native=native, model=to_model(scenario, rule))
+
+    def contact_equivalents(self, plan: OwnPlan, contact: Contact) -> Equivalents:
+        return _equivalents(plan, contact)
 
     def render_plan(self, plan: OwnPlan) -> InputBundle:
         files = {MODEL_FILE: own_io.model_to_json(plan.model)}

@@ -53,14 +53,29 @@ import jinja2
 import pandas as pd
 
 from own_solver.bonds import bond_stiffnesses, section_properties
-from own_solver.materials import contact_moduli
+from own_solver.materials import contact_moduli, effective_mass, effective_radius, sphere_mass
 from own_solver.normal import hertz_force
 from own_solver.tangential import TangentialRule, mindlin_stiffness
 
-from ..damping import damping_ratio
+from ..damping import damping_ratio, thornton_gamma
+from ..equivalents import (
+    DAMPING,
+    E_STAR,
+    G_STAR,
+    M_STAR,
+    NOT_STATED,
+    R_STAR,
+    STIFFNESS,
+    ZETA,
+    Contact,
+    Equivalents,
+    contact_values,
+    evaluation_overlap,
+)
 from ..errors import ParseError
 from ..scenario import Scenario
 from ..trajectory import Trajectory, mechanical_energy
+from . import naive
 from . import yade_driver as driver
 from .base import (
     Engine,
@@ -156,6 +171,10 @@ class YadePlan(Plan):
     walls: tuple[WallPlan, ...]
     bonds: tuple[tuple[int, int], ...]  # scenario sphere ids
     loads: tuple[LoadPlan, ...]
+    #: The naive translation's departures (``naive_plan``); the data file carries them only
+    #: when set, so a faithful input is unchanged.
+    wall_hertzian: bool = True  # Ig2_Wall_Sphere_ScGeom(hertzian=...)
+    en: float | None = None  # Ip2_FrictMat_FrictMat_MindlinPhys(en=...) instead of betan
 
 
 def _axis_of(normal) -> tuple[int, int] | None:
@@ -422,9 +441,11 @@ def _native(scenario: Scenario, law: str) -> dict[str, float | str]:
     return out
 
 
-def _first_contact_stiffness(scenario: Scenario) -> dict[str, float]:
+def _first_contact_stiffness(scenario: Scenario,
+                             wall_radius_factor: float = WALL_RADIUS_FACTOR) -> dict[str, float]:
     """kno, kso for the first sphere-wall contact and the first sphere pair, computed as YADE
-    does (standard E*, G*; R* = D_a D_b / (D_a + D_b), the wall's D = 1e8 R)."""
+    does (standard E*, G*; R* = D_a D_b / (D_a + D_b), the wall's D = 1e8 R, or R for the
+    default Wall)."""
     out: dict[str, float] = {}
     s = scenario.spheres[0]
     m1 = scenario.material(s.material)
@@ -436,7 +457,7 @@ def _first_contact_stiffness(scenario: Scenario) -> dict[str, float]:
 
     if scenario.walls:
         young, poisson = _wall_material(scenario, scenario.walls[0].material)
-        rw = WALL_RADIUS_FACTOR * s.radius_m
+        rw = wall_radius_factor * s.radius_m
         stiffnesses("sphere_wall", young, poisson, rw * s.radius_m / (rw + s.radius_m))
     if len(scenario.spheres) > 1:
         o = scenario.spheres[1]
@@ -478,11 +499,120 @@ def plan(scenario: Scenario) -> YadePlan:
     return result
 
 
+def _equivalents(p: YadePlan, contact: Contact) -> Equivalents:
+    """What YADE makes of the plan's materials and Ig2/Ip2 settings for one contact
+    (docs/engines.md#yade-hertz-mindlin-model, #yade-hertz-mindlin-damping,
+    #yade-walls-and-facets, #yade-linear-model): E*, G* by the standard rules; R* from the
+    reference radii (a hertzian Wall's is 1e8 R, the default Wall's R); m̄ of the moving bodies;
+    ζ = β_n/√(5/6) of the betan handed over (or of the Thornton fit of ``en``). ViscElMat
+    combines the per-material kn, cn in series. Bonded (CohFrict) scenarios state none."""
+    if p.law == "cohfrict":
+        return NOT_STATED
+    sphere = next(s for s in p.spheres if s.id == contact.sphere_id)
+    mine = dict(p.materials[sphere.material].args)
+    r = sphere.radius_m
+    m = float(sphere_mass(r, mine["density"]))
+    if contact.with_wall:
+        wall = next(w for w in p.walls if w.id == contact.wall_id)
+        other = dict(p.materials[wall.material].args)
+        if p.wall_hertzian:
+            r_star = float(effective_radius(1.0 / (WALL_RADIUS_FACTOR * r), 1.0 / r))
+            r_rule = (f"Ig2_Wall_Sphere_ScGeom(hertzian=True) gives the wall a radius of "
+                      f"{WALL_RADIUS_FACTOR:g} R: R* = R/(1 + 1/{WALL_RADIUS_FACTOR:g}), "
+                      f"a relative {1.0 / WALL_RADIUS_FACTOR:g} below R, far below any "
+                      "tolerance")
+        else:
+            r_star = float(effective_radius(1.0 / r, 1.0 / r))
+            r_rule = ("the default Ig2_Wall_Sphere_ScGeom takes the sphere's radius for the "
+                      "wall's: R* = R/2")
+        m_star = m
+        m_rule = "m̄ is the moving body's mass against a Wall"
+        label = "the wall's"
+    else:
+        partner = next(s for s in p.spheres if s.id == contact.partner_id)
+        other = dict(p.materials[partner.material].args)
+        m_p = float(sphere_mass(partner.radius_m, other["density"]))
+        r_star = float(effective_radius(1.0 / r, 1.0 / partner.radius_m))
+        m_star = float(effective_mass(0.0 if sphere.fixed else 1.0 / m,
+                                      0.0 if partner.fixed else 1.0 / m_p, 1.0 / m, 1.0 / m_p))
+        r_rule = "R* = D_a D_b/(D_a + D_b) of the two spheres' radii"
+        m_rule = ("m̄ = m_a m_b/(m_a + m_b); a sphere that is not dynamic (fixed) counts as "
+                  "infinitely heavy")
+        label = f"sphere {partner.id}'s"
+    overlap = evaluation_overlap(p.scenario, contact)
+    rules = {R_STAR: r_rule, M_STAR: m_rule}
+    if p.law == "hooke":
+        # ViscElMat: per-material constants in series, k = k1 k2/(k1 + k2), likewise c
+        k_n = mine["kn"] * other["kn"] / (mine["kn"] + other["kn"])
+        c_n = (mine["cn"] * other["cn"] / (mine["cn"] + other["cn"])
+               if mine["cn"] + other["cn"] > 0.0 else 0.0)
+        values = contact_values(True, overlap, r_star=r_star, m_star=m_star, stiffness=k_n,
+                                damping_N_s_m=c_n)
+        rules.update({
+            STIFFNESS: (f"ViscElMat kn = {mine['kn']:.6g} N/m (sphere) and {other['kn']:.6g} "
+                        f"N/m ({label}) in series"),
+            DAMPING: (f"ViscElMat cn = {mine['cn']:.6g} N s/m (sphere) and {other['cn']:.6g} "
+                      f"N s/m ({label}) in series"),
+            ZETA: "is handed no restitution (ViscElMat kn, cn): ζ = c_n/(2√(m̄ k_n)) of the "
+                  "dashpots in series",
+        })
+        return Equivalents(values, {"kn": float(mine["kn"]), "cn": float(mine["cn"])}, rules)
+    e_star, g_star = contact_moduli(mine["young"], mine["poisson"], other["young"],
+                                    other["poisson"])
+    if p.en is None:
+        beta = p.betan
+        handed = {"betan": float(p.betan)}
+        zeta_rule = (f"is handed betan = {p.betan:.6g}; c_n = 2β_n√(m̄ S_n) is the √(5/6) form "
+                     f"with ζ = β_n/√(5/6) = {beta / SQRT_5_6:.6g}")
+    else:
+        beta = thornton_gamma(p.en)
+        handed = {"en": float(p.en)}
+        zeta_rule = (f"is handed en = {p.en:g}: its Thornton fit sets β_n = {beta:.6g}, so ζ = "
+                     f"β_n/√(5/6) = {beta / SQRT_5_6:.6g}")
+    values = contact_values(False, overlap, e_star=e_star, g_star=g_star, r_star=r_star,
+                            m_star=m_star, zeta=beta / SQRT_5_6)
+    rules.update({
+        E_STAR: (f"Ip2_FrictMat_FrictMat_MindlinPhys mixes the sphere's FrictMat (young = "
+                 f"{mine['young']:.6g} Pa, poisson = {mine['poisson']:g}) with {label} "
+                 f"({other['young']:.6g} Pa, {other['poisson']:g}) by the standard rules"),
+        G_STAR: "the standard G* of the same two materials (2023.02a)",
+        STIFFNESS: "S_n = 3/2·k_no·√δ = 2E*√(R*δ)",
+        DAMPING: "c_n = 2β_n√(m̄ S_n)",
+        ZETA: zeta_rule,
+    })
+    return Equivalents(values, handed, rules)
+
+
 # --- render -----------------------------------------------------------------------------------
 
+def naive_plan(p: YadePlan) -> YadePlan:
+    """``translation=naive`` from the YADE manual (docs/engines.md#yade-pitfalls): the default
+    ``Ig2_Wall_Sphere_ScGeom`` (the wall's reference radius is the sphere's, R* = R/2: t_c
+    +14.9 %) and ``en = e`` (YADE's Thornton fit of the clamped inverse) instead of betan.
+    Hooke (ViscElMat) and bonded laws keep their faithful input."""
+    if p.law != "hertz":
+        return dataclasses.replace(p, native={**p.native, naive.NAIVE_KEY: "the manual's "
+                                              "defaults mean this scenario"})
+    e = float(p.scenario.contact.restitution)
+    native = {k: v for k, v in p.native.items() if k not in ("betan", "betas")}
+    native.update(_first_contact_stiffness(p.scenario, 1.0), en=e, wall_refR_factor=1.0)
+    notes = []
+    if p.walls:
+        notes.append("the default Wall geometry (hertzian=False): the wall's radius is the "
+                     "sphere's, so R* = R/2")
+    notes.append(f"en = {e:g} (YADE's Thornton fit) instead of betan from the damping ratio"
+                 + ("" if p.scenario.contact.tangential_damping or e >= 1.0 else
+                    "; es defaults to en, so the tangential dashpot is on too"))
+    native[naive.NAIVE_KEY] = "; ".join(notes)
+    return dataclasses.replace(p, native=native, wall_hertzian=False, en=e)
+
+
 def plan_data(p: YadePlan) -> dict:
-    """The driver's data file (SI): the plan without the scenario and the native report."""
-    fields = [f.name for f in dataclasses.fields(YadePlan) if f.name not in ("scenario", "native")]
+    """The driver's data file (SI): the plan without the scenario and the native report (and
+    without the naive fields of a faithful plan)."""
+    skip = {"scenario", "native"} | ({"wall_hertzian", "en"} if p.en is None and p.wall_hertzian
+                                     else set())
+    fields = [f.name for f in dataclasses.fields(YadePlan) if f.name not in skip]
     data: dict = {"format": driver.FORMAT}
     for name in fields:
         value = getattr(p, name)
@@ -594,7 +724,12 @@ class YadeEngine(Engine):
 
     # --- plan and render (pure) ------------------------------------------------------------
     def plan(self, scenario: Scenario) -> YadePlan:
-        return plan(scenario)
+        result = plan(scenario)
+        return naive_plan(result) if scenario.translation == "naive" else result
+
+    def contact_equivalents(self, plan: Plan, contact: Contact) -> Equivalents:
+        assert isinstance(plan, YadePlan)
+        return _equivalents(plan, contact)
 
     def render_plan(self, plan: Plan) -> InputBundle:
         assert isinstance(plan, YadePlan)

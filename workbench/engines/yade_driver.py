@@ -329,10 +329,15 @@ class Driver:
         """The InteractionLoop's geometry, physics and law functors of the law."""
         y, law = self.yade, self.law
         if law == "hertz":
-            return ([y["Ig2_Sphere_Sphere_ScGeom"](), y["Ig2_Wall_Sphere_ScGeom"](hertzian=True)],
-                    [y["Ip2_FrictMat_FrictMat_MindlinPhys"](betan=self.data["betan"],
-                                                           betas=self.data["betas"])],
-                    [y[CONTACT_LAW[law]]()])
+            # a naive input (no "en" for a faithful one): the default Wall and YADE's en fit
+            en = self.data.get("en")
+            phys = (y["Ip2_FrictMat_FrictMat_MindlinPhys"](en=y["MatchMaker"](algo="val", val=en))
+                    if en is not None else
+                    y["Ip2_FrictMat_FrictMat_MindlinPhys"](betan=self.data["betan"],
+                                                           betas=self.data["betas"]))
+            return ([y["Ig2_Sphere_Sphere_ScGeom"](),
+                     y["Ig2_Wall_Sphere_ScGeom"](hertzian=self.data.get("wall_hertzian", True))],
+                    [phys], [y[CONTACT_LAW[law]]()])
         if law == "hooke":
             return ([y["Ig2_Sphere_Sphere_ScGeom"](), y["Ig2_Wall_Sphere_ScGeom"](hertzian=True)],
                     [y["Ip2_ViscElMat_ViscElMat_ViscElPhys"]()],
