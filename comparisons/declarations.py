@@ -179,6 +179,31 @@ class FigureDeclaration:
 
 
 @dataclass(frozen=True)
+class PitfallDeclaration:
+    """A pitfall the case demonstrates: the input a user would write (``naive_variant``) run
+    beside the faithful one (``faithful_variant``); the naive runs' ``observables`` are judged
+    against the faithful variant's theory reference. ``reason``: why the naive input is off,
+    in one sentence (each engine adds what its own naive input changed)."""
+
+    name: str
+    title: str
+    faithful_variant: str
+    naive_variant: str
+    observables: tuple[str, ...]
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "title": self.title,
+                "faithful_variant": self.faithful_variant, "naive_variant": self.naive_variant,
+                "observables": list(self.observables), "reason": self.reason}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> PitfallDeclaration:
+        return cls(d["name"], d.get("title", d["name"]), d["faithful_variant"],
+                   d["naive_variant"], tuple(d.get("observables") or ()), d.get("reason", ""))
+
+
+@dataclass(frozen=True)
 class CaseDeclaration:
     name: str
     description: str
@@ -186,6 +211,7 @@ class CaseDeclaration:
     variants: tuple[VariantDeclaration, ...] = ()
     sweeps: tuple[SweepDeclaration, ...] = field(default=())
     figures: tuple[FigureDeclaration, ...] = field(default=())
+    pitfalls: tuple[PitfallDeclaration, ...] = field(default=())
 
     def to_dict(self) -> dict[str, Any]:
         out = {"name": self.name, "description": self.description,
@@ -194,6 +220,8 @@ class CaseDeclaration:
                "sweeps": [s.to_dict() for s in self.sweeps]}
         if self.figures:  # optional in the schema: summaries without them stay valid
             out["figures"] = [f.to_dict() for f in self.figures]
+        if self.pitfalls:  # optional likewise
+            out["pitfalls"] = [f.to_dict() for f in self.pitfalls]
         return out
 
     @classmethod
@@ -203,7 +231,8 @@ class CaseDeclaration:
                    Notes(notes.get("physics", ""), notes.get("formula", "")),
                    tuple(VariantDeclaration.from_dict(v) for v in d.get("variants") or ()),
                    tuple(SweepDeclaration.from_dict(s) for s in d.get("sweeps") or ()),
-                   tuple(FigureDeclaration.from_dict(f) for f in d.get("figures") or ()))
+                   tuple(FigureDeclaration.from_dict(f) for f in d.get("figures") or ()),
+                   tuple(PitfallDeclaration.from_dict(f) for f in d.get("pitfalls") or ()))
 
     def variant(self, name: str) -> VariantDeclaration | None:
         return next((v for v in self.variants if v.variant == name), None)
@@ -244,3 +273,40 @@ def find_sweeps(runs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             if len(variants) >= 2 and len(distinct) == len(variants):
                 sweeps.append({"param": p, "fixed": json.loads(key), "variants": variants})
     return sweeps
+
+
+#: :func:`sweep_labels` tries sets of at most this many parameters before naming all that differ.
+MAX_LABEL_PARAMETERS = 3
+
+
+def sweep_labels(sweeps: Sequence[Mapping[str, Any]], order: Sequence[str] = ()
+                 ) -> list[dict[str, Any]]:
+    """For each sweep of :func:`find_sweeps`, the fixed parameters that tell it apart from the
+    other sweeps of the same parameter — what its plot title must name so that no two titles
+    are equal (empty for the only sweep of its parameter).
+
+    The sweeps of one parameter share one set of names: the fewest parameters (at most
+    :data:`MAX_LABEL_PARAMETERS`, the first such set in ``order`` — the case's parameter order,
+    which puts the common physics first — then the rest alphabetically) whose values differ
+    between every two of them; when no such small set exists, every parameter that differs
+    among them."""
+    import itertools
+    import json
+
+    def key(sweep: Mapping[str, Any], names: Sequence[str]) -> str:
+        return json.dumps([sweep["fixed"].get(n) for n in names], default=str)
+
+    names_of: dict[str, list[str]] = {}
+    for param in dict.fromkeys(s["param"] for s in sweeps):
+        group = [s for s in sweeps if s["param"] == param]
+        if len(group) < 2:
+            names_of[param] = []
+            continue
+        present = {n for s in group for n in s["fixed"]}
+        names = [n for n in order if n in present] + sorted(present - set(order))
+        differing = [n for n in names if len({key(s, [n]) for s in group}) > 1]
+        names_of[param] = next(
+            (list(c) for k in range(1, min(MAX_LABEL_PARAMETERS, len(differing)) + 1)
+             for c in itertools.combinations(differing, k)
+             if len({key(s, c) for s in group}) == len(group)), differing)
+    return [{n: s["fixed"].get(n) for n in names_of[s["param"]]} for s in sweeps]

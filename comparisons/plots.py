@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure as MplFigure
+from PIL import Image
 
 from own_solver.loads import piecewise_linear
 
@@ -33,6 +34,12 @@ CURVE_STYLE = {"theory": {"color": "tab:red", "lw": 2.2, "alpha": 0.45},
 THEORY_STYLE = CURVE_STYLE["theory"]
 #: Display units of the figures' axes: SI value × factor.
 MICRO, MILLI = 1e6, 1e3
+#: Resolution and palette of the embedded PNGs: a 6 × 3.6 in figure is 480 px wide, the width
+#: the page shows it at, and 64 colours keep anti-aliased lines smooth (the default suite's page
+#: stays under 2 MB).
+DPI, PNG_COLOURS = 80, 64
+#: Colours of a shaded picture (the 3D scenes' spheres) in its palette PNG.
+SHADED_COLOURS = 256
 
 
 @dataclass
@@ -81,10 +88,36 @@ def draw_curves(ax, curves: Sequence[Curve], x_scale: float = 1.0, y_scale: floa
     return captions
 
 
-def to_uri(fig: MplFigure, dpi: int = 90) -> str:
+def optimise_png(png: bytes, colours: int = PNG_COLOURS) -> bytes:
+    """``png`` as a palette PNG of at most ``colours`` colours (median cut, no dithering, so
+    flat areas stay flat): a line plot needs few colours, and the page embeds every figure."""
+    with Image.open(io.BytesIO(png)) as im:
+        palette = im.convert("RGB").quantize(colors=colours, method=Image.Quantize.MEDIANCUT,
+                                             dither=Image.Dither.NONE)
+    buf = io.BytesIO()
+    palette.save(buf, format="PNG", optimize=True)
+    return buf.getvalue() if buf.tell() < len(png) else png
+
+
+def png_uri(png: bytes, colours: int = PNG_COLOURS) -> str:
+    """A ``data:`` URI of a PNG, optimised (:func:`optimise_png`)."""
+    return "data:image/png;base64," + base64.b64encode(optimise_png(png, colours)).decode(
+        "ascii")
+
+
+def optimise_uri(uri: str, colours: int = SHADED_COLOURS) -> str:
+    """A PNG ``data:`` URI made by someone else (the 3D scenes), optimised likewise; a shaded
+    rendering keeps more colours. Any other URI is returned as it is."""
+    head, _, data = uri.partition(",")
+    if head != "data:image/png;base64":
+        return uri
+    return png_uri(base64.b64decode(data), colours)
+
+
+def to_uri(fig: MplFigure, dpi: int = DPI) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    return png_uri(buf.getvalue())
 
 
 def new_figure(w: float = 6.0, h: float = 3.6):
@@ -309,35 +342,108 @@ def sweep_figure(key: str, case: str, param: str, observable: str,
                  points: Sequence[tuple[Any, str, float | None]],
                  theory: Sequence[tuple[Any, float | None]],
                  declared: SweepDeclaration | None,
-                 styles: Mapping[str, tuple[str, str]] | None = None) -> Figure | None:
-    """One observable across a sweep: ``points`` = (param value, engine, observable value),
-    ``theory`` = (param value, reference) from the theory checks, ``declared`` the case's axis
-    labels and curves across the sweep."""
+                 styles: Mapping[str, tuple[str, str]] | None = None,
+                 fixed_text: str = "") -> Figure:
+    """One observable across a sweep (:func:`sweep_plot`) as a report figure."""
+    fig, title, caption = sweep_plot(case, param, observable, points, theory, declared, styles,
+                                     fixed_text)
+    return Figure(key, title, caption, to_uri(fig))
+
+
+def sweep_plot(case: str, param: str, observable: str,
+               points: Sequence[tuple[Any, str, float | None]],
+               theory: Sequence[tuple[Any, float | None]],
+               declared: SweepDeclaration | None,
+               styles: Mapping[str, tuple[str, str]] | None = None,
+               fixed_text: str = "") -> tuple[MplFigure, str, str]:
+    """One observable across a sweep, drawn: (figure, title, caption). ``points`` = (param
+    value, engine, observable value), ``theory`` = (param value, reference) from the theory
+    checks, ``declared`` the case's axis labels and curves across the sweep, ``fixed_text`` the
+    fixed parameters that tell this sweep from the others of the same parameter (in the title).
+
+    A numeric sweep of three or more values is drawn as lines over the declared curves; a
+    categorical one (strings, booleans) or one of two values has no "between", so each value
+    is a slot with the engines' points side by side and the theory as a bar across it."""
     xs = [_num(x) for x, _, _ in points]
     numeric = all(x is not None for x in xs)
-    cats = sorted({str(x) for x, _, _ in points}) if not numeric else []
+    if numeric and len(set(xs)) > 2:
+        return _sweep_lines(case, param, observable, points, theory, declared, styles,
+                            fixed_text)
+    return _sweep_slots(case, param, observable, points, theory, declared, styles, fixed_text,
+                        numeric)
 
-    def xpos(x):
-        return _num(x) if numeric else cats.index(str(x))
 
+def _sweep_titles(case: str, param: str, observable: str, fixed_text: str) -> tuple[str, str]:
+    """(the figure's own title, the report's title of it)."""
+    name = f"{observable} vs {param}"
+    return (f"{case}: {name}" + (f"\n{fixed_text}" if fixed_text else ""),
+            name + (f" — {fixed_text}" if fixed_text else ""))
+
+
+def _sweep_lines(case, param, observable, points, theory, declared, styles, fixed_text
+                 ) -> tuple[MplFigure, str, str]:
     fig, ax = new_figure()
     engines = list(dict.fromkeys(e for _, e, _ in points))
     for i, eng in enumerate(engines):
-        pts = sorted((xpos(x), y) for x, e, y in points if e == eng and y is not None)
+        pts = sorted((_num(x), y) for x, e, y in points if e == eng and y is not None)
         if pts:
-            st = style(eng, i, styles)
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=4, **st)
-    tpts = sorted((xpos(x), y) for x, y in theory if y is not None)
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=4,
+                    **style(eng, i, styles))
+    tpts = sorted((_num(x), y) for x, y in theory if y is not None)
     caption = f"{observable} against {param}"
     if tpts:
         ax.plot([p[0] for p in tpts], [p[1] for p in tpts], marker="s", ms=7, ls="none",
                 mfc="none", color="tab:red", label="theory (per variant)")
-    if numeric and declared is not None:
+    if declared is not None:
         for text in draw_curves(ax, declared.curves):
             caption += f"; {text}"
-    if not numeric:
-        ax.set_xticks(range(len(cats)), cats, rotation=20, fontsize=8)
     xl, yl = (declared.x_label, declared.y_label) if declared else (param, observable)
-    ax.set(xlabel=xl, ylabel=yl, title=f"{case}: {observable} vs {param}")
+    inner, title = _sweep_titles(case, param, observable, fixed_text)
+    ax.set(xlabel=xl, ylabel=yl, title=inner)
     ax.legend(fontsize=8)
-    return Figure(key, f"{observable} vs {param}", caption, to_uri(fig))
+    return fig, title, caption
+
+
+def _category(x: Any) -> str:
+    """A categorical parameter value as the variant names write it (booleans true/false)."""
+    return ("true" if x else "false") if isinstance(x, bool) else str(x)
+
+
+#: Half the width of a value's slot that the engines' points spread over, and of its theory bar.
+SLOT_SPREAD, SLOT_BAR = 0.22, 0.34
+
+
+def _sweep_slots(case, param, observable, points, theory, declared, styles, fixed_text,
+                 numeric: bool) -> tuple[MplFigure, str, str]:
+    values = sorted({_num(x) for x, _, _ in points}) if numeric else \
+        sorted({_category(x) for x, _, _ in points})
+    labels = [f"{v:g}" for v in values] if numeric else values
+
+    def slot(x: Any) -> int:
+        return values.index(_num(x) if numeric else _category(x))
+
+    fig, ax = new_figure()
+    engines = list(dict.fromkeys(e for _, e, _ in points))
+    n = len(engines)
+    for i, eng in enumerate(engines):
+        offset = 0.0 if n == 1 else SLOT_SPREAD * (2 * i / (n - 1) - 1)
+        pts = sorted((slot(x) + offset, y) for x, e, y in points if e == eng and y is not None)
+        if pts:
+            st = {**style(eng, i, styles), "ls": "none"}
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", ms=6, **st)
+    drawn = False
+    for x, y in theory:
+        if y is not None:
+            ax.hlines(y, slot(x) - SLOT_BAR, slot(x) + SLOT_BAR, color="tab:red", lw=2.2,
+                      alpha=0.6, label=None if drawn else "theory (per variant)")
+            drawn = True
+    ax.set_xticks(range(len(values)), labels, fontsize=8)
+    ax.set_xlim(-0.6, len(values) - 0.4)
+    xl = param if declared is None else declared.x_label
+    yl = observable if declared is None else declared.y_label
+    inner, title = _sweep_titles(case, param, observable, fixed_text)
+    ax.set(xlabel=xl, ylabel=yl, title=inner)
+    ax.legend(fontsize=8)
+    what = "two values" if numeric else "categories"
+    return fig, title, (f"{observable} at each value of {param} ({what}: the engines side by "
+                        f"side at each value, the red bar is the theory)")

@@ -8,9 +8,12 @@ agreement checks (:mod:`comparisons.curves`) — rows already in the summary wit
 * ``summary.json`` — the docs/contracts.md schema, strict RFC 8259: a non-finite number is
 ``null``, an
   infinite parameter (under ``params`` or ``native_parameters``) is the string ``"inf"``;
-* ``report.md`` — summary matrix, and per case its check table and native parameters;
-* ``junit.xml`` — one ``<testcase>`` per check (classname ``case.variant.engine``, name
-  ``observable vs reference_kind``): ``fail`` → ``<failure>``, ``error`` → ``<error>``,
+* ``report.md`` — the accuracy table, the pitfalls table (when the summary declares
+  pitfalls), the two summary matrices, the failures, and per case its check tables and native
+  parameters;
+* ``junit.xml`` — one ``<testsuite>`` per case, one ``<testcase>`` per check (classname
+  ``case/engine``, name ``variant: observable vs reference_kind``, time its share of the run's
+  wall time): ``fail`` → ``<failure>``, ``error`` → ``<error>``,
   ``unsupported``/``not-comparable`` → ``<skipped>`` with the reason;
 * ``report.html`` — one self-contained page (:mod:`comparisons.report_html`).
 """

@@ -158,3 +158,22 @@ def test_the_report_files_are_written(suite):
     _, _, out = suite
     for name in ("report.html", "report.md", "summary.json", "junit.xml"):
         assert (out / name).stat().st_size > 1000
+
+
+def test_the_default_report_opens_on_the_accuracy_table_and_stays_under_2_mb(suite):
+    """Issue 13's acceptance on the demo report itself: self-contained (no script, no URL to
+    fetch), under 2 MB, and the accuracy table before anything else in both formats."""
+    _, summary, out = suite
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert len(html.encode("utf-8")) < 2_000_000
+    assert "<script" not in html.lower()
+    assert not any(f'{attr}="http' in html for attr in ("src", "href"))
+    assert html.index('id="accuracy"') < html.index('id="summary"')
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert md.index("## Accuracy") < md.index("## Summary matrix")
+    # the restitution question is answered there: each engine's default and worst error
+    # (graded against the tolerance) and the spread between engines, in one row
+    block = html[html.index('id="accuracy-restitution_drop-restitution_measured"'):]
+    row = block[:block.index("</tr>")]
+    assert row.count("<td>") == 2 + len(ENGINE_NAMES)
+    assert row.count('class="acc acc-') == 2 * (len(ENGINE_NAMES) + 1)

@@ -18,7 +18,8 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--no-first-run", "--disable-sync",
          "--enable-logging=stderr", "--v=0"]
-SECTIONS = ("summary", "summary-matrix", "problems", "case-elastic_impact",
+SECTIONS = ("accuracy", "accuracy-table", "summary", "summary-matrix", "pair-matrix",
+            "problems", "case-elastic_impact",
             "native-elastic_impact", "plots-elastic_impact", "scene-elastic_impact",
             "checks-elastic_impact", "runs-elastic_impact", "case-restitution_drop",
             "plots-restitution_drop", "case-friction_slope", "case-bonded_beam_break")
@@ -77,3 +78,28 @@ def test_report_screenshot_is_a_real_picture(report, tmp_path):
     colours = Image.open(shot).convert("RGB").getcolors(maxcolors=1 << 20)
     assert colours is not None and len(colours) > 200
     assert not _console_errors(proc.stderr), _console_errors(proc.stderr)
+
+
+#: Written by the probe into the copy's <body>: each element's top edge in CSS px and the
+#: viewport, as Chromium laid the page out.
+PROBE = """<script>
+const edge = id => Math.round(document.getElementById(id).getBoundingClientRect().top);
+document.body.dataset.tops = [edge("accuracy-table"), edge("accuracy-restitution_drop"),
+  edge("summary-matrix"), window.innerWidth].join(",");
+</script>"""
+
+
+def test_the_accuracy_table_is_on_the_first_screen(report, tmp_path):
+    """At 1280 × 900 the accuracy table starts on the first screen and reaches the second
+    case; the matrix comes after it. Measured on a copy of the page with a probe script (the
+    report itself has none)."""
+    page = tmp_path / "probe.html"
+    page.write_text(report.read_text().replace("</body>", PROBE + "</body>"))
+    proc = _chromium(["--window-size=1280,900", "--dump-dom", page.as_uri()],
+                     tmp_path / "profile")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    tops = re.search(r'data-tops="(-?\d+),(-?\d+),(-?\d+),(\d+)"', proc.stdout)
+    assert tops, proc.stdout[-2000:]
+    table, restitution, matrix, width = (int(x) for x in tops.groups())
+    assert width == 1280
+    assert 0 < table < restitution < 900 and restitution < matrix

@@ -119,8 +119,10 @@ def test_junit_has_one_testcase_per_check_and_valid_structure(written):
     for tc in cases:
         assert tc.get("classname") and tc.get("name") and tc.get("time") is not None
         assert len([e for e in tc if e.tag in ("failure", "error", "skipped")]) <= 1
-    expect = Counter((f"{c['case']}.{c['variant']}.{c['engine']}",
-                      f"{c['observable']} vs {c['reference_kind']}") for c in checks)
+    # no dot in a classname (a CI viewer splits it into packages): the variant is in the name
+    expect = Counter((f"{c['case']}/{c['engine']}",
+                      f"{c['variant']}: {c['observable']} vs {c['reference_kind']}")
+                     for c in checks)
     got = Counter((tc.get("classname"), tc.get("name")) for tc in cases)
     assert got == expect and max(got.values()) == 1  # every check exactly once
     verdicts = Counter(c["verdict"] for c in checks)
@@ -132,11 +134,11 @@ def test_junit_has_one_testcase_per_check_and_valid_structure(written):
         assert int(suite.get("tests")) == len(suite.findall("testcase"))
         assert int(suite.get("failures")) == len(suite.findall("testcase/failure"))
         assert int(suite.get("skipped")) == len(suite.findall("testcase/skipped"))
-    tc = next(t for t in cases if t.get("classname") == "elastic_impact.default.yade"
-              and t.get("name") == "max_normal_force_N vs engine:own")
+    tc = next(t for t in cases if t.get("classname") == "elastic_impact/yade"
+              and t.get("name") == "default: max_normal_force_N vs engine:own")
     msg = tc.find("failure").get("message")
     assert "rel error 5.000 %" in msg and f"{1.05 * F_MAX:.4g}"[:5] in msg
-    skipped = next(t for t in cases if t.get("classname") == "elastic_impact.default.lammps")
+    skipped = next(t for t in cases if t.get("classname") == "elastic_impact/lammps")
     assert "no wall material of that kind" in skipped.find("skipped").get("message")
 
 
@@ -167,9 +169,19 @@ def test_html_is_self_contained_and_shows_the_failure(written):
                 "native-elastic_impact", "plots-elastic_impact", "scene-elastic_impact",
                 "checks-elastic_impact", "case-restitution_drop", "case-bonded_beam_break"):
         assert f'id="{sid}"' in html, sid
-    row = re.search(r'<tr class="v-fail"[^>]*>\s*<td>default</td><td>yade</td>\s*'
-                    r'<td>max_normal_force_N</td><td>engine:own</td>(.*?)</tr>', html, re.S)
+    # The failing check row, in the failures table at the top ...
+    row = re.search(r'<tr class="v-fail"[^>]*>\s*<td>elastic_impact</td><td>default</td>'
+                    r'<td>yade</td>\s*<td>max_normal_force_N</td><td>engine:own</td>(.*?)</tr>',
+                    html, re.S)
     assert row and "5.000 %" in row.group(1)
+    # ... and in its case, the engines' values side by side with the 5 % spread, failing.
+    section = html[html.index('id="checks-elastic_impact-engine"'):]
+    row = re.search(r'<tr class="v-fail"><td>default</td><td>max_normal_force_N</td>(.*?)</tr>',
+                    section, re.S)
+    assert row and "5 %" in row.group(1) and "yade" in row.group(1)
+    own, liggghts, yade, lammps = re.findall(r'<td class="num">([^<]*)</td>', row.group(1))[:4]
+    assert float(own) == pytest.approx(F_MAX, rel=1e-3) and liggghts == own
+    assert float(yade) == pytest.approx(1.05 * float(own), rel=1e-5) and lammps == "—"
     for link in re.findall(r'<a href="(runs/[^"]+)"', html):
         assert (out / link).is_dir()
     assert "Force–overlap" in html and "Load–deflection" in html and "Energy balance" in html
