@@ -58,10 +58,12 @@ def cli():
 
 
 def pytest_collection_modifyitems(items):
-    """The default-suite conformance module first: it is the longest single unit of work (one
-    suite run shared by its tests), so under ``make test``'s two pytest-xdist workers it starts
-    at once and the other worker takes the rest of the tests beside it."""
-    items.sort(key=lambda item: item.nodeid.split("::")[0] != "tests/test_conformance.py")
+    """The default-suite conformance module first and the pitfalls suite second: they are the
+    longest single units of work (one suite run shared by a module's tests), so under ``make
+    test``'s two pytest-xdist workers they start at once and the rest fills in beside them."""
+    longest = ("tests/test_conformance.py", "tests/test_pitfalls.py")
+    items.sort(key=lambda item: (longest.index(item.nodeid.split("::")[0])
+                                 if item.nodeid.split("::")[0] in longest else len(longest)))
 
 
 _FIGURES: dict[str, list[tuple[str, float, float]]] = {}

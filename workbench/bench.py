@@ -51,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from .cases import get_case
-from .engines import ENGINE_NAMES, Engine, check_engine_name, get_engine
+from .engines import Engine, all_engines, check_engine_name, get_engine
 from .engines.process import STDERR_FILE, STDOUT_FILE, RunRecord
 from .engines.sanity import check_trajectory
 from .errors import InputError, WorkbenchError
@@ -117,14 +117,14 @@ def select_engines(names: Sequence[str] | None, config: Config) -> list[Engine]:
     if names:
         engines = []
         for name in names:
-            engine = get_engine(check_engine_name(name), config)
+            engine = get_engine(check_engine_name(name, config), config)
             if not engine.available():
                 raise InputError("--engine", name, "an available engine (see workbench doctor)",
                                  engine.availability().reason)
             if engine.name not in [e.name for e in engines]:
                 engines.append(engine)
         return engines
-    return [e for e in (get_engine(n, config) for n in ENGINE_NAMES) if e.available()]
+    return [e for e in all_engines(config) if e.available()]
 
 
 # --- running one engine ----------------------------------------------------------------------

@@ -20,7 +20,6 @@ from typing import Any
 from .engines import ENGINE_NAMES, all_engines, check_engine_name, get_engine
 from .errors import InputError, WorkbenchError
 from .profile import Config, load_config
-from .suite import named_suite
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_RUN = 0, 1, 2, 3
 #: A sweep of more values than this is refused (each value is a run on every engine).
@@ -81,19 +80,28 @@ def cmd_doctor(args) -> int:
     rows = []
     for engine in all_engines(_config(args)):
         av = engine.availability()
-        rows.append({"name": engine.name, "available": av.available, "version": av.version,
+        rows.append({"name": engine.name, "adapter": engine.adapter,
+                     "available": av.available, "version": av.version,
                      "reason": av.reason, "executable": av.executable,
                      "capabilities": engine.capabilities() if av.available else []})
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
+        width = max(9, *(len(r["name"]) for r in rows))
+        indent = " " * (width + 1)
         for r in rows:
             state = f"available  {r['version']}" if r["available"] else "MISSING"
-            print(f"{r['name']:9s} {state}")
+            print(f"{r['name']:{width}s} {state}")
+            if r["adapter"] != r["name"]:  # an alias of the configuration
+                print(f"{indent}adapter: {r['adapter']}")
+            # which executable was probed: the first question when a version looks wrong
+            exe = r["executable"] or "none found"
+            unusable = " (unusable)" if r["executable"] and not r["available"] else ""
+            print(f"{indent}executable: {exe}{unusable}")
             if r["reason"]:
-                print(f"          {r['reason']}")
+                print(f"{indent}reason: {r['reason']}")
             if r["capabilities"]:
-                print(f"          capabilities: {', '.join(r['capabilities'])}")
+                print(f"{indent}capabilities: {', '.join(r['capabilities'])}")
     return EXIT_OK
 
 
@@ -139,14 +147,20 @@ def _sweeps(args, sets: dict[str, str]) -> list[tuple[str, list[str]]]:
 
 
 def cmd_explain(args) -> int:
+    """Parameters, theory and the time step; then what each engine receives for the case's
+    focus contact (E*, G*, R*, m*, stiffness, c_n, ζ and the damping input) beside what the
+    scenario means, and why they agree (workbench.explain); then the native parameters, all of
+    them with ``--native``. A step above dt_crit is explained with a warning, not refused: the
+    scenario is then built with force_dt for explaining only."""
+    from . import explain as text
     from .cases import get_case
-    from .timestep import critical_time_step
+    from .engines.naive import NAIVE_KEY
 
     case = get_case(args.case)
     params = case.resolve(_sets(args))
-    scenario = case.build(params)
-    est = critical_time_step(scenario)
     story = case.explain(params)
+    above = story["expected_status"] == "unstable"
+    scenario, est = case.plan({**params, "force_dt": True} if above else params)
     print(f"# {case.name}: {case.description}\n")
     print("## Parameters")
     for name, value in params.items():
@@ -160,19 +174,52 @@ def cmd_explain(args) -> int:
           f"{scenario.n_steps} steps ({story['dt_source']}; "
           f"{story['steps_per_time_scale']:.0f} steps per {story['time_scale_s']:.4g} s "
           f"contact time)")
-    print("\n## Native parameters per engine")
-    for engine in all_engines(_config(args)):
+    if above:
+        print("  " + text.time_step_warning(scenario.dt_s, est.dt_crit_s, params["force_dt"]))
+    # every engine's plan once: its equivalents and its native parameters are the same plan's
+    engines, plans, reasons = all_engines(_config(args)), {}, {}
+    for engine in engines:
         if not engine.available():
-            print(f"  {engine.name}: not available ({engine.availability().reason})")
+            reasons[engine.name] = f"not available ({engine.availability().reason})"
             continue
         support = engine.supports(scenario)
-        if not support.ok:
-            print(f"  {engine.name}: unsupported — {support.reason}")
+        if support.ok:
+            plans[engine.name] = engine.plan(scenario)
+        else:
+            reasons[engine.name] = f"unsupported: {support.reason}"
+    focus = case.focus(scenario, params)
+    contact = text.focus_contact(focus)
+    hooke = scenario.contact.normal_model == "hooke"
+    if contact is None:
+        followed = f"sphere {focus.sphere_id}" if focus is not None else "no sphere"
+        print(f"\n## What each engine receives\n  no contact to compare: the case follows "
+              f"{followed}, which starts against no wall or partner sphere")
+    else:
+        columns = [text.scenario_column(scenario, contact)] + [
+            text.engine_column(e, plans.get(e.name), contact, reasons.get(e.name, ""))
+            for e in engines]
+        print(f"\n## What each engine receives: {contact.describe()}")
+        for line in text.table_lines(columns, hooke):
+            print(line)
+        print("\n## Why they agree (or where they do not)")
+        for line in text.why_lines(columns, hooke) + [""] + text.agreement_lines(columns):
+            print(line)
+    print("\n## Native parameters per engine")
+    for engine in engines:
+        if engine.name in reasons:
+            print(f"  {engine.name}: {reasons[engine.name]}")
             continue
-        native = engine.native_parameters(scenario)
+        native = dict(plans[engine.name].native)
+        if not args.native:
+            print(f"  {engine.name} {engine.version()}: {len(native)} parameters")
+            if NAIVE_KEY in native and contact is None:  # else the agreement lines say it
+                print(f"      {NAIVE_KEY} = {native[NAIVE_KEY]}")
+            continue
         print(f"  {engine.name} {engine.version()}:")
         for k, v in native.items():
             print(f"      {k} = {v}")
+    if not args.native:
+        print("  (--native lists them)")
     return EXIT_OK
 
 
@@ -180,7 +227,8 @@ def cmd_render(args) -> int:
     from .cases import get_case
 
     case = get_case(args.case)
-    engine = get_engine(check_engine_name(args.engine), _config(args))
+    config = _config(args)
+    engine = get_engine(check_engine_name(args.engine, config), config)
     scenario = case.build(case.resolve(_sets(args)))
     support = engine.supports(scenario)
     if not support.ok:
@@ -215,7 +263,7 @@ def _select_engines(args, config: Config):
             raise InputError("--engine", twice[0], "each engine once")
         engines = []
         for name in args.engine:
-            engine = get_engine(check_engine_name(name), config)
+            engine = get_engine(check_engine_name(name, config), config)
             if not engine.available():
                 _refuse_configured(engine)
                 raise InputError("--engine", name, "an available engine (see workbench doctor)",
@@ -232,12 +280,18 @@ def _select_engines(args, config: Config):
 
 
 def _refuse_configured(engine) -> None:
-    """A configuration file that names an executable that cannot be used is bad input (exit
-    2, naming the file, the key and the value), not an engine silently left out."""
+    """A configuration file that names an executable that cannot be used, or an alias that
+    cannot run here, is bad input (exit 2, naming the file, the key and the value), not an
+    engine silently left out: the user asked for it by writing it down."""
     if engine.profile.executable:
         raise InputError(f"{engine.profile.source}: [engines.{engine.name}] executable",
                          engine.profile.executable,
                          "the path of an executable file that runs the engine",
+                         engine.availability().reason)
+    if engine.name != engine.adapter:
+        raise InputError(f"{engine.profile.source}: [engines.{engine.name}] adapter",
+                         engine.adapter, f"an adapter that can run here (or an executable "
+                         f"key for this alias's build of {engine.adapter})",
                          engine.availability().reason)
 
 
@@ -268,27 +322,27 @@ def _output_dir(text: str | None) -> Path:
                              f"{probe} is not writable")
         if probe.resolve().parts[:2] in (("/", "proc"), ("/", "sys")):
             raise InputError("--out", shown, "a folder outside /proc and /sys")
+    except InputError:
+        raise
     except (OSError, ValueError) as exc:
         raise InputError("--out", shown, "a usable folder path", str(exc)) from exc
     return out
 
 
 def cmd_run(args) -> int:
+    """Parse the options, then plan, run, check and report through ``session`` (the code path
+    ``workbench.run`` shares); print the plan, the progress and the outcome, and stop on
+    SIGTERM like on Ctrl-C."""
     import signal
 
-    from comparisons.report import complete_summary, write_reports
-
-    from .executors import SlurmOptions, make_executor
-    from .planning import RunSettings, expand, mpi_capable, plan_variants
+    from .executors import SlurmOptions
     from .progress import Progress
-    from .records import exit_status, write_summary
-    from .runner import Runner
+    from .session import RUN_REPORT_FORMATS, Request, plan_session, timeout_seconds
 
     # runner options first: a bad one is refused before any engine is probed
     ranks = _positive_int("--mpi-ranks", args.mpi_ranks, allow_none=False)
     jobs = _positive_int("--jobs", args.jobs)
-    if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
-        raise InputError("--timeout", args.timeout, "a positive finite number of seconds")
+    timeout_s = timeout_seconds(args.timeout)
     slurm_opts = None
     if args.executor == "slurm":
         slurm_opts = SlurmOptions(partition=args.slurm_partition,
@@ -304,52 +358,21 @@ def cmd_run(args) -> int:
     config = _config(args)
     sets = _sets(args)
     sweeps = _sweeps(args, sets)
-    say = Progress(sys.stdout).message
-    # every case and parameter validated, each variant built once, before any engine is probed
-    if args.cases and args.suite:
-        raise InputError("--suite", args.suite, "no CASE with a named suite",
-                         "run the suite, or the cases")
-    if args.cases:
-        variants = plan_variants(args.cases, _variants_factory(sets, sweeps), progress=say)
-    elif sets or sweeps:
-        raise InputError("--set/--sweep", "(no CASE)", "name a CASE to set parameters of")
-    else:
-        variants = []
-        for case_name, variant_list in named_suite(args.suite or "default"):
-            variants += plan_variants([case_name], lambda case, vl=variant_list: vl)
-    engines = _select_engines(args, config)
-    if ranks > 1:
-        serial = [e.name for e in engines if not mpi_capable(e)]
-        parallel = [e.name for e in engines if mpi_capable(e)]
-        if args.engine and serial:
-            under_mpi = [e.name for e in all_engines(config) if mpi_capable(e)]
-            raise InputError("--mpi-ranks", ranks, "1 for engines without MPI; MPI runs on "
-                             + " and ".join(under_mpi), f"not on {', '.join(serial)}")
-    if args.engine:  # an engine asked for by name must be able to run every variant's length
-        for v in variants:
-            for engine in engines:
-                why = engine.step_limit(v.scenario)
-                if why:
-                    raise InputError(f"{v.case} {v.variant} on {engine.name}", why,
-                                     f"a run of at most {engine.max_steps} steps",
-                                     "shorten duration_s or use a larger time step")
-    if jobs is None:  # default: every core busy, none oversubscribed
-        jobs = max(1, (os.cpu_count() or 1) // ranks)
-    specs = expand(variants, engines)
-    executor = make_executor(args.executor, jobs=jobs, out_dir=out.resolve(), slurm=slurm_opts)
-    runner = Runner(out, config, jobs=jobs, timeout_s=args.timeout, force=args.force,
-                    settings=RunSettings(mpi_ranks=ranks), executor=executor,
-                    progress=Progress(sys.stdout))
-    for warning in runner.timeout_warnings(specs):
+    request = Request(cases=tuple(args.cases), suite=args.suite,
+                      variants=_variants_factory(sets, sweeps), overridden=bool(sets or sweeps),
+                      engines=tuple(args.engine) if args.engine else None, out=out,
+                      config=config, jobs=jobs, mpi_ranks=ranks, timeout_s=timeout_s,
+                      force=args.force, executor=args.executor, slurm=slurm_opts)
+    session = plan_session(request, lambda cfg: _select_engines(args, cfg), Progress(sys.stdout))
+    for warning in session.warnings:
         print(f"workbench: warning: {warning}", flush=True)
-    earlier = runner.earlier_runs(specs)
-    out.mkdir(parents=True, exist_ok=True)
-    mpi = f", {ranks} MPI ranks on {'/'.join(parallel)}" if ranks > 1 else ""
-    print(f"workbench: {len(specs)} runs on {', '.join(e.name for e in engines)} -> {out} "
-          f"({args.executor}, {jobs} at a time{mpi})", flush=True)
-    if earlier:
-        print(f"workbench: {out} holds {len(earlier)} runs of earlier commands; they are "
-              "re-checked and kept in its summary and reports (a new --out starts afresh)",
+    mpi = f", {ranks} MPI ranks on {'/'.join(session.mpi_engines)}" if ranks > 1 else ""
+    print(f"workbench: {len(session.specs)} runs on "
+          f"{', '.join(e.name for e in session.engines)} -> {out} "
+          f"({args.executor}, {session.jobs} at a time{mpi})", flush=True)
+    if session.earlier:
+        print(f"workbench: {out} holds {len(session.earlier)} runs of earlier commands; they "
+              "are re-checked and kept in its summary and reports (a new --out starts afresh)",
               flush=True)
 
     def _terminate(signum, frame):  # SIGTERM (kill, a batch system) stops like Ctrl-C
@@ -359,55 +382,68 @@ def cmd_run(args) -> int:
     # whose children would otherwise inherit an ignored Ctrl-C
     previous = signal.signal(signal.SIGTERM, _terminate), signal.getsignal(signal.SIGINT)
     try:
-        summary = runner.run_all(specs + earlier)
+        summary = session.execute()
     except KeyboardInterrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break this
-        if runner.partial is not None:
-            write_summary(out, runner.partial)
+        session.save_partial()
         print("\nworkbench: interrupted; finished runs are kept, running ones are marked "
               "interrupted; rerun the same command to resume", file=sys.stderr)
         return EXIT_RUN
     finally:
         signal.signal(signal.SIGTERM, previous[0])
         signal.signal(signal.SIGINT, previous[1])
-    # The cross-engine and curve checks count for the exit status like the theory checks.
-    summary = complete_summary(out, summary)
-    path = write_summary(out, summary)
-    _print_summary(summary)
-    report = write_reports(out, summary, ["md", "json", "junit", "html"])
-    print(f"summary: {path}")
-    print(f"report: {report}")
-    return exit_status(summary, specs)
+    # the table first: writing the reports takes a while
+    done = session.finish(summary, on_summary=_print_summary)
+    _print_reports(out, RUN_REPORT_FORMATS, done.report_path)
+    return done.exit_status
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
-    counts: dict[tuple, dict[str, int]] = {}
-    for c in summary["checks"]:
-        key = (c["case"], c["variant"], c["engine"])
-        counts.setdefault(key, {}).setdefault(c["verdict"], 0)
-        counts[key][c["verdict"]] += 1
-    status = {(r["case"], r["variant"], r["engine"]): r["status"] for r in summary["runs"]}
-    print(f"\n{'case':18s} {'variant':34s} {'engine':9s} {'status':12s} checks")
-    for key, st in status.items():
-        verdicts = ", ".join(f"{n} {v}" for v, n in sorted(counts.get(key, {}).items()))
-        print(f"{key[0]:18s} {key[1][:34]:34s} {key[2]:9s} {st:12s} {verdicts}")
-    fails = [c for c in summary["checks"] if c["verdict"] == "fail"]
-    for c in fails:
-        print(f"FAIL {c['case']} {c['variant']} {c['engine']} {c['observable']}: value "
-              f"{c['value']} vs {c['reference_kind']} {c['reference']} "
-              f"(rel error {c['rel_error']}, tolerance {c['tolerance']}) {c['reason']}")
+    """The run table, the FAIL lines and the reasons of unsupported and not-comparable checks
+    (comparisons.report_text), so a user learns the outcome without opening the report."""
+    from comparisons.report_text import summary_lines
+
+    for line in summary_lines(summary):
+        print(line)
+
+
+#: What each report file is called in the lines that give its path.
+_REPORT_LABELS = {"json": "summary", "md": "markdown", "junit": "junit", "html": "html"}
+
+
+def _print_reports(out: Path, formats: Sequence[str], main_report: Path) -> None:
+    """One ``label: path`` line per report file written into ``out``, the main report last as
+    ``report: path`` (a script reading the last line finds the main report)."""
+    from comparisons.report import FILES
+
+    for fmt in _REPORT_LABELS:
+        path = Path(out) / FILES[fmt]
+        if fmt in formats and path != main_report:
+            print(f"{_REPORT_LABELS[fmt]}: {path}")
+    print(f"report: {main_report}")
 
 
 def cmd_report(args) -> int:
-    from comparisons.report import write_reports
+    """Rewrite the reports of DIR, into DIR or into ``--out OUTDIR``. Into another folder the
+    runs' directories are recorded as absolute paths, so that the report's run links and a
+    later ``workbench report OUTDIR`` still find them."""
+    from comparisons.curves import resolve_run_dir
+    from comparisons.report import FORMATS, write_reports
 
     from .records import load_summary
 
-    out = Path(args.dir)
-    summary = load_summary(out)
-    formats = args.format or ["html", "md", "json", "junit"]
+    src = Path(args.dir)
+    summary = load_summary(src)
+    # validated before anything is written: a bad --out writes nothing
+    out = _output_dir(args.out) if args.out else src
+    if out.resolve() != src.resolve():
+        for run in summary["runs"]:
+            found = resolve_run_dir(run, src)
+            if found is not None:
+                run["run_dir"] = str(found.resolve())
+    formats = list(dict.fromkeys(args.format or FORMATS))
     path = write_reports(out, summary, formats)
-    print(f"report: {path}")
+    _print_reports(out, formats, path)
     return EXIT_OK
 
 
@@ -439,68 +475,127 @@ def cmd_bench(args) -> int:
 
 # --- main --------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
+    """Every command and option, each with a help text that says what it takes, its choices
+    and an example (``workbench <command> --help``)."""
+    from .bench import DEFAULT_N_PARTICLES, DEFAULT_STEPS
+    from .cases import CASES
+    from .runner import DEFAULT_TIMEOUT_S
+    from .suite import SUITES
+
+    engines = ", ".join(ENGINE_NAMES) + " or an alias of the config (adapter = ...)"
+    case_names = ", ".join(CASES)
+    case_help = f"the case, one of {case_names} (see workbench cases)"
+    set_help = ("set a parameter of the case, NAME=VALUE in the unit its name says "
+                "(repeatable; names, units and ranges: workbench cases), e.g. "
+                "--set restitution=0.5 --set normal_model=hooke")
+    json_help = "print JSON instead of text"
     p = _Parser(prog="workbench", description="DEM cross-validation workbench")
-    p.add_argument("--config", help="TOML file with engine locations (see README)")
+    p.add_argument("--config", metavar="FILE",
+                   help="TOML file with the engines' executables, launchers and threads "
+                   "(default: $WORKBENCH_CONFIG, else ./workbench.toml, else "
+                   "~/.config/workbench/config.toml; see README)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     d = sub.add_parser("doctor", help="which engines are available, versions, capabilities")
-    d.add_argument("--json", action="store_true")
+    d.add_argument("--json", action="store_true",
+                   help=json_help + ": a list of {name, adapter, available, version, "
+                   "reason, executable, capabilities}")
     d.set_defaults(func=cmd_doctor)
 
     c = sub.add_parser("cases", help="the benchmark cases, their parameters and observables")
-    c.add_argument("--json", action="store_true")
+    c.add_argument("--json", action="store_true",
+                   help=json_help + ": each case's parameters (default, unit, range, meaning) "
+                   "and observables")
     c.set_defaults(func=cmd_cases)
 
-    e = sub.add_parser("explain", help="theory, parameters and each engine's native parameters")
-    e.add_argument("case")
-    e.add_argument("--set", action="append", metavar="P=V")
+    e = sub.add_parser("explain", help="theory, time step, what each engine receives for the "
+                       "case's first contact and why the engines agree")
+    e.add_argument("case", help=case_help)
+    e.add_argument("--set", action="append", metavar="P=V", help=set_help)
+    e.add_argument("--native", action="store_true",
+                   help="list every native parameter of every engine (default: their count)")
     e.set_defaults(func=cmd_explain)
 
     r = sub.add_parser("render", help="print the generated engine input without running")
-    r.add_argument("case")
-    r.add_argument("--engine", required=True)
-    r.add_argument("--set", action="append", metavar="P=V")
+    r.add_argument("case", help=case_help)
+    r.add_argument("--engine", required=True, metavar="E",
+                   help=f"the engine whose input to print: one of {engines}")
+    r.add_argument("--set", action="append", metavar="P=V", help=set_help)
     r.set_defaults(func=cmd_render)
 
     run = sub.add_parser("run", help="run cases on engines and check them")
-    run.add_argument("cases", nargs="*", metavar="CASE")
-    run.add_argument("--suite", metavar="NAME", help="a named suite: default, chung-ooi")
-    run.add_argument("--engine", action="append", metavar="E")
-    run.add_argument("--set", action="append", metavar="P=V")
-    run.add_argument("--sweep", action="append", metavar="P=V1,V2|P=start:stop:count")
-    run.add_argument("--jobs", type=int, default=None, help="parallel runs (default: cores)")
-    run.add_argument("--out", metavar="DIR")
-    run.add_argument("--timeout", type=float, default=None, help="per-run timeout in seconds")
-    run.add_argument("--force", action="store_true", help="redo finished runs")
+    run.add_argument("cases", nargs="*", metavar="CASE",
+                     help=f"cases to run, from {case_names} (see workbench cases); "
+                     "none: the default suite (or --suite)")
+    run.add_argument("--suite", metavar="NAME",
+                     help=f"run a named suite instead of CASEs: one of {', '.join(SUITES)}")
+    run.add_argument("--engine", action="append", metavar="E",
+                     help=f"run on this engine, one of {engines} (repeatable, e.g. "
+                     f"--engine {ENGINE_NAMES[0]} --engine {ENGINE_NAMES[-1]}; default: every "
+                     "available engine)")
+    run.add_argument("--set", action="append", metavar="P=V", help=set_help)
+    run.add_argument("--sweep", action="append", metavar="P=V1,V2|P=start:stop:count",
+                     help="run one variant per value of a parameter: a list (--sweep "
+                     "restitution=0.2,0.5,0.8) or count values from start to stop, both "
+                     "included (--sweep restitution=0.1:0.9:5); at most "
+                     f"{MAX_SWEEP_VALUES} values; several --sweep run every combination")
+    run.add_argument("--jobs", type=int, default=None, metavar="N",
+                     help="runs at a time, an integer >= 1 (default: the cores divided by "
+                     "--mpi-ranks)")
+    run.add_argument("--out", metavar="DIR",
+                     help="results folder, created if missing (default: "
+                     "results/run-YYYYmmdd-HHMMSS); a rerun into the same folder reuses the "
+                     "finished runs")
+    run.add_argument("--timeout", type=float, default=None, metavar="S",
+                     help="per-run timeout in seconds, a positive number (default: the "
+                     f"engine's timeout_s in the config, else {DEFAULT_TIMEOUT_S:g})")
+    run.add_argument("--force", action="store_true",
+                     help="redo finished runs instead of reusing them")
     run.add_argument("--executor", choices=["local", "slurm"], default="local",
                      help="where runs execute: a local pool (default) or SLURM via submitit")
-    run.add_argument("--slurm-partition", metavar="NAME", help="SLURM partition")
+    run.add_argument("--slurm-partition", metavar="NAME",
+                     help="SLURM partition (with --executor slurm; default: the cluster's)")
     run.add_argument("--slurm-time-min", type=int, default=60, metavar="MIN",
-                     help="SLURM time limit per run, minutes (default 60)")
+                     help="SLURM time limit per run in minutes, an integer >= 1 "
+                     "(default %(default)s)")
     run.add_argument("--slurm-cpus-per-task", type=int, metavar="N",
-                     help="SLURM cpus per run (default: the MPI ranks)")
+                     help="SLURM cpus per run, an integer >= 1 (default: the MPI ranks)")
     run.add_argument("--mpi-ranks", type=int, default=1, metavar="N",
-                     help="MPI ranks per run on the engines that run under MPI (default 1)")
+                     help="MPI ranks per run on the engines that run under MPI, an integer "
+                     ">= 1 (default %(default)s)")
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser("report", help="write the reports of a results directory")
-    rep.add_argument("dir")
-    rep.add_argument("--format", action="append", choices=["html", "md", "json", "junit"])
+    rep.add_argument("dir", metavar="DIR",
+                     help="a results folder holding summary.json (what workbench run wrote)")
+    rep.add_argument("--format", action="append", choices=["html", "md", "json", "junit"],
+                     help="a report to write (repeatable, e.g. --format md --format junit; "
+                     "default: all four)")
+    rep.add_argument("--out", metavar="OUTDIR",
+                     help="write the reports into this folder instead of DIR (created if "
+                     "missing; the report links to the runs in DIR)")
     rep.set_defaults(func=cmd_report)
 
     cmp = sub.add_parser("compare", help="each observable's change from one results "
                          "directory to another, against the case's tolerance")
-    cmp.add_argument("base", metavar="BASE")
-    cmp.add_argument("new", metavar="NEW")
+    cmp.add_argument("base", metavar="BASE", help="the results folder to compare against")
+    cmp.add_argument("new", metavar="NEW", help="the results folder whose changes are judged")
     cmp.add_argument("--format", action="append", choices=["md", "json", "junit"],
                      help="what to print (repeatable; default md)")
     cmp.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("bench", help="throughput on the same settling scenario")
-    b.add_argument("--engine", action="append", metavar="E")
-    b.add_argument("--n-particles", action="append", type=int, metavar="N")
-    b.add_argument("--steps", type=int, default=2000)
-    b.add_argument("--json", action="store_true")
+    b.add_argument("--engine", action="append", metavar="E",
+                   help=f"bench this engine, one of {engines} (repeatable; default: every "
+                   "available engine)")
+    b.add_argument("--n-particles", action="append", type=int, metavar="N",
+                   help="spheres in the bed (repeatable, e.g. --n-particles 1000 "
+                   "--n-particles 8000; default "
+                   f"{', '.join(str(n) for n in DEFAULT_N_PARTICLES)})")
+    b.add_argument("--steps", type=int, default=DEFAULT_STEPS, metavar="S",
+                   help="time steps per run at the case's time step (default %(default)s)")
+    b.add_argument("--json", action="store_true",
+                   help=json_help + ": one row per engine and N (see docs/contracts.md)")
     b.set_defaults(func=cmd_bench)
     return p
 

@@ -8,6 +8,13 @@ Defaults are detected; a TOML file overrides them::
     launcher = ["mpirun", "-np", "2"]           # an MPI launcher prefix
     env = { OMP_NUM_THREADS = "1" }
 
+    [engines.liggghts-dev]                      # an alias: a second build of one engine
+    adapter = "liggghts"
+    executable = "/opt/liggghts-dev/bin/lmp_auto"
+
+An alias runs a built-in adapter (``adapter``) under its own name, with its own launch settings,
+so two builds of one engine run side by side in one suite and one report.
+
 The file is, first that exists: ``--config PATH`` on the command line, ``$WORKBENCH_CONFIG``,
 ``./workbench.toml``, ``~/.config/workbench/config.toml``.
 """
@@ -17,18 +24,26 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import ConfigError
 
-ENGINE_KEYS = {"executable", "launcher", "env", "threads", "timeout_s"}
+ENGINE_KEYS = {"adapter", "executable", "launcher", "env", "threads", "timeout_s"}
+#: An alias becomes a run directory's name part, a report column and an ``--engine`` value: a
+#: letter first (never read as an option), then lower-case letters, digits, '-' and '_' (lower
+#: case, like the built-in names, so no two differ only in case on a case-blind file system).
+ALIAS_RE = re.compile(r"[a-z][a-z0-9_-]{0,63}")
+ALIAS_RULE = ("lower-case letters, digits, '-' and '_', a letter first, at most 64 "
+              "characters, not a built-in engine's name")
 
 
 @dataclass(frozen=True)
 class Profile:
-    """Launch settings of one engine. ``executable`` None means: detect it."""
+    """Launch settings of one engine. ``executable`` None means: detect it. ``adapter`` is the
+    built-in engine an alias runs ('' for a built-in engine itself)."""
 
     engine: str
     executable: str | None = None
@@ -37,6 +52,7 @@ class Profile:
     threads: int = 1
     timeout_s: float | None = None
     source: str = "defaults"
+    adapter: str = ""
 
     def environment(self, base: dict[str, str] | None = None) -> dict[str, str]:
         """The subprocess environment: threads pinned so concurrent runs do not oversubscribe."""
@@ -54,6 +70,15 @@ class Config:
 
     def profile(self, engine: str) -> Profile:
         return self.profiles.get(engine, Profile(engine))
+
+    @property
+    def aliases(self) -> tuple[str, ...]:
+        """The configured aliases, in the order of the file."""
+        return tuple(name for name, p in self.profiles.items() if p.adapter)
+
+    def adapter(self, engine: str) -> str:
+        """The built-in engine that runs ``engine``: an alias's adapter, else the name itself."""
+        return self.profile(engine).adapter or engine
 
 
 def _is_file(path: Path) -> bool:
@@ -104,12 +129,9 @@ def load_config(explicit: str | os.PathLike | None = None, *,
     profiles = {}
     for name, table in engines.items():
         where = f"{path}: [engines.{name}]"
-        if known_engines and name not in known_engines:
-            close = difflib.get_close_matches(name, known_engines, n=1)
-            raise ConfigError(where, name, f"one of {', '.join(known_engines)}",
-                              f"did you mean [engines.{close[0]}]?" if close else "")
         if not isinstance(table, dict):
             raise ConfigError(where, table, "a table of settings")
+        adapter = _adapter(where, name, table.get("adapter"), known_engines)
         unknown = set(table) - ENGINE_KEYS
         if unknown:
             raise ConfigError(f"{where} key", sorted(unknown)[0],
@@ -138,8 +160,38 @@ def load_config(explicit: str | os.PathLike | None = None, *,
         profiles[name] = Profile(engine=name, executable=exe, launcher=tuple(launcher),
                                  env=tuple(sorted(env.items())), threads=threads,
                                  timeout_s=None if timeout is None else float(timeout),
-                                 source=str(path))
+                                 source=str(path), adapter=adapter)
     return Config(profiles=profiles, path=path)
+
+
+def _adapter(where: str, name: str, adapter, known_engines: tuple[str, ...]) -> str:
+    """The built-in engine ``[engines.NAME]`` runs under an alias, '' for a built-in engine
+    itself; a ConfigError naming the table and key otherwise. Without ``known_engines`` (no
+    registry to check against) any ``adapter`` string is taken as given."""
+    known = ", ".join(known_engines)
+    if adapter is not None:
+        if not _text(adapter) or (known_engines and adapter not in known_engines):
+            close = difflib.get_close_matches(str(adapter), known_engines, n=1)
+            raise ConfigError(f"{where} adapter", adapter,
+                              f"one of the built-in engines {known}" if known_engines
+                              else "a built-in engine's name",
+                              f"did you mean {close[0]!r}?" if close else "")
+        if name == adapter:  # the built-in engine itself, its adapter spelt out
+            return ""
+        if name in known_engines:
+            raise ConfigError(f"{where} adapter", adapter,
+                              f"{name!r} or no adapter key ([engines.{name}] configures the "
+                              f"built-in {name})",
+                              f"give the other build an alias name, e.g. "
+                              f"[engines.{adapter}-2] with adapter = {adapter!r}")
+        if not ALIAS_RE.fullmatch(name):
+            raise ConfigError(f"{where} (the alias name)", name, ALIAS_RULE)
+        return adapter
+    if known_engines and name not in known_engines:
+        close = difflib.get_close_matches(name, known_engines, n=1)
+        raise ConfigError(where, name, f"one of {known}, or an alias with adapter = one of "
+                          "them", f"did you mean [engines.{close[0]}]?" if close else "")
+    return ""
 
 
 def _text(value) -> bool:

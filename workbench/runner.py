@@ -121,7 +121,7 @@ class Runner:
         base = {"case": spec.case, "variant": spec.variant, "params": spec.params,
                 "engine": spec.engine, "engine_version": None, "status": "error",
                 "reason": "", "wall_s": None, "run_dir": None, "native_parameters": {},
-                "observables": {}}
+                "observables": {}, "engine_adapter": engine.adapter}
         try:
             version = engine.version()
         except WorkbenchError as exc:
@@ -202,7 +202,8 @@ class Runner:
                 or done.get("key") != prep.key:
             return None
         record = dict(done["record"])
-        record.update({k: prep.base[k] for k in ("variant", "params", "native_parameters")})
+        record.update({k: prep.base[k] for k in ("variant", "params", "native_parameters",
+                                                 "engine_adapter")})
         trajectory = None
         if record["status"] == "ok":
             try:

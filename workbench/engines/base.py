@@ -36,6 +36,7 @@ from typing import Any
 from own_solver.tangential import DEFAULT_RULE, TangentialRule
 
 from ..digest import files_identity
+from ..equivalents import NOT_STATED, Contact, Equivalents
 from ..errors import EngineRunError, EngineUnavailable, ParseError
 from ..profile import Profile
 from ..scenario import Scenario
@@ -151,7 +152,15 @@ class Engine:
 
     def __init__(self, profile: Profile | None = None) -> None:
         self.profile = profile or Profile(self.name)
+        # the profile names the instance: a configured alias runs this adapter as itself
+        self.name = self.profile.engine or self.name
         self._availability: Availability | None = None
+
+    @property
+    def adapter(self) -> str:
+        """The built-in engine this is (the class's ``name``), whatever the instance is called:
+        what code that depends on the kind of engine reads, since ``name`` may be an alias."""
+        return type(self).name
 
     # --- detection -----------------------------------------------------------------------
     def executable(self) -> str | None:
@@ -254,6 +263,14 @@ class Engine:
         """What the engine is given or computes, in its own terms (SI): the plan's."""
         return dict(self.plan(scenario).native)
 
+    def contact_equivalents(self, plan: Plan, contact: Contact) -> Equivalents:
+        """E*, G*, R*, m*, the normal stiffness, c_n and ζ that the engine's own documented rules
+        make of the numbers ``plan`` gives it for one contact, with the damping input handed
+        over and one sentence per rule (:mod:`workbench.equivalents`, ``workbench explain``):
+        read from the plan's fields, never re-planned, so what is explained is what is
+        rendered. Default: not stated."""
+        return NOT_STATED
+
     # --- run ---------------------------------------------------------------------------------
     def launch(self) -> Launch:
         """The profile's launcher, environment and threads (adapters add library paths)."""
@@ -354,10 +371,13 @@ def scenario_file(scenario: Scenario) -> dict[str, str]:
 
 
 def describe(engine: Engine) -> dict[str, Any]:
-    """What the results carry about an engine (summary.json ``engines``): its version, report
-    style and declared models."""
+    """What the results carry about an engine (summary.json ``engines``): its version, adapter,
+    report style and declared models. An alias keeps its adapter's colour with a dotted line,
+    so two builds of one engine stay apart in the plots."""
     av = engine.availability()
-    return {"name": engine.name, "version": av.version if av.available else None,
-            "style": {"color": engine.style[0], "linestyle": engine.style[1]},
+    linestyle = engine.style[1] if engine.name == engine.adapter else ":"
+    return {"name": engine.name, "adapter": engine.adapter,
+            "version": av.version if av.available else None,
+            "style": {"color": engine.style[0], "linestyle": linestyle},
             "models": {key: {"name": c.name, "description": c.description}
                        for key, c in engine.models.items()}}
