@@ -33,6 +33,7 @@ from comparisons.checks import compare
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
 from workbench import damping
+from workbench.cases import get_case
 from workbench.cases import theory as th
 from workbench.engines import lammps as lammps_module
 from workbench.engines.base import Unsupported
@@ -414,3 +415,31 @@ def test_golden_inputs_run_and_read_back(engine, tmp_path, name):
     traj = run(engine, golden_scenarios()[name], tmp_path, f"golden_{name}")
     assert not traj.particles.empty and np.isfinite(
         traj.energy[["kinetic_J", "rotational_J", "potential_J"]]).all().all()
+
+
+@pytest.mark.engine
+def test_a_fixed_sphere_is_an_infinitely_heavy_partner_under_fix_freeze(engine, tmp_path):
+    """A damped impact onto a fixed identical sphere: with m* = m (LAMMPS's meff of a frozen
+    partner) the clamp-corrected dashpot rebounds with exactly the requested e; with the
+    two-body m/2 it would damp 1/√2 as much and rebound higher. The fixed sphere still reports
+    its contact force (stored before the freeze zeroes it)."""
+    case = get_case("elastic_impact")
+    e, v = 0.5, 1.0
+    elastic = th.hertz_impact(effective_modulus(E, NU, E, NU), R / 2, MASS, v)
+    gap = v * elastic.contact_time_s / 20
+    sc = Scenario(name="fixed_partner", materials=(GLASS,),
+                  spheres=(sphere(1, (0.0, 0.0, 0.0), fixed=True),
+                           sphere(2, (2 * R + gap, 0.0, 0.0), (-v, 0.0, 0.0))),
+                  contact=ContactLaw(restitution=e), dt_s=elastic.contact_time_s / 200,
+                  duration_s=1.6 * elastic.contact_time_s + gap / v)
+    assert "fix freeze fixed freeze" in engine.render(sc).files["in.lammps"]
+    traj = run(engine, sc, tmp_path, "fixed_partner_damped")
+    params = case.resolve({})
+    observed = case.observe(traj, sc, params)
+    # the tolerance the workbench measures a restitution to (restitution_drop's)
+    tolerance = get_case("restitution_drop").tolerances["restitution_measured"].value
+    assert observed["rebound_ratio"] == pytest.approx(e, rel=tolerance)
+    fixed, moving = traj.sphere(1), traj.sphere(2)
+    assert (fixed["x_m"] == 0.0).all()
+    np.testing.assert_allclose(fixed["fx_N"], -moving["fx_N"], rtol=0.0,
+                               atol=1e-9 * elastic.max_normal_force_N)

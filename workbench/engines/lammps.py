@@ -4,8 +4,9 @@ How the Scenario maps onto LAMMPS (units si; every number LAMMPS is given is in 
 :class:`LammpsPlan`, and its ``native`` is what ``native_parameters`` reports):
 
 * Spheres: ``atom_style sphere`` (``bpm/sphere`` when there are bonds), read from a data file with
-  one atom type per sphere material; fixed spheres are left out of the integrator group (no
-  ``setforce``, so their contact force is still reported) and get zero velocities.
+  one atom type per sphere material; fixed spheres are left out of the integrator group, get
+  zero velocities and ``fix freeze`` after ``fix store/force`` (so their contact force is still
+  reported, and the pair style counts them infinitely heavy, as a wall).
 * Contacts: ``pair_style granular`` with ``hertz/material E e nu`` or ``hooke k_n e``, ALWAYS
   ``damping coeff_restitution`` (the default ``viscoelastic`` does not read e). LAMMPS derives the
   dashpot from e by the standard ln-e law, so it is given ``e_engine =
@@ -506,8 +507,8 @@ def _equivalents(p: LammpsPlan, contact: Contact) -> Equivalents:
     """What LAMMPS makes of the plan's granular models for one contact
     (docs/engines.md#lammps-wall-materials, #lammps-granular-model-and-damping): E* and G* of
     the one (E, ν) a model is given, as if both bodies were of it; R* and meff from the atoms
-    (a wall is flat and immovable; only ``fix freeze``, which the adapter does not use, would
-    make a sphere infinitely heavy); ζ from the handed e by the standard ln-e law."""
+    (a wall is flat and immovable; a fixed sphere is under ``fix freeze``, which makes it
+    infinitely heavy); ζ from the handed e by the standard ln-e law."""
     sphere = next(s for s in p.spheres if s.id == contact.sphere_id)
     r_i = sphere.diameter_m / 2.0
     m_i = float(sphere_mass(r_i, sphere.density_kg_m3))
@@ -525,10 +526,13 @@ def _equivalents(p: LammpsPlan, contact: Contact) -> Equivalents:
         r_j = partner.diameter_m / 2.0
         m_j = float(sphere_mass(r_j, partner.density_kg_m3))
         r_star = float(effective_radius(1.0 / r_i, 1.0 / r_j))
-        m_star = float(effective_mass(1.0 / m_i, 1.0 / m_j, 1.0 / m_i, 1.0 / m_j))
+        moving = (0.0 if sphere.fixed else 1.0 / m_i) + (0.0 if partner.fixed else 1.0 / m_j)
+        m_star = float(effective_mass(0.0 if sphere.fixed else 1.0 / m_i,
+                                      0.0 if partner.fixed else 1.0 / m_j, 1.0 / m_i, 1.0 / m_j))
         r_rule = "R* = R_i R_j/(R_i + R_j) of the two atoms"
-        m_rule = ("meff = m_i m_j/(m_i + m_j) of the two atoms, a fixed one included (it is "
-                  "only left out of the integration; no fix freeze)")
+        m_rule = ("meff = m_i m_j/(m_i + m_j) of the two atoms; a fixed one is under fix "
+                  "freeze, so meff = the other's m" if moving and (sphere.fixed or partner.fixed)
+                  else "meff = m_i m_j/(m_i + m_j) of the two atoms")
     hertz = model.normal == "hertz"
     zeta = damping.zeta_standard(model.restitution)
     overlap = evaluation_overlap(p.scenario, contact)
