@@ -25,21 +25,15 @@ from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 from comparisons.checks import CHECK_FIELDS
 
-from .cli import (
-    MAX_SWEEP_VALUES,
-    _config,
-    _output_dir,
-    _positive_int,
-    _select_engines,
-    _variants_factory,
-)
+from .engines import ENGINE_NAMES
 from .errors import InputError
+from .profile import load_config
 from .records import exit_status, load_summary
+from .request import MAX_SWEEP_VALUES, output_dir, positive_int, select_engines, variants_factory
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -158,7 +152,7 @@ class Results:
         if bad or not wanted:
             raise InputError("formats", bad[0] if bad else wanted,
                              f"one or more of {', '.join(FORMATS)}")
-        target = self.out if out is None else _output_dir(os.fspath(out))
+        target = self.out if out is None else output_dir(os.fspath(out))
         summary = self.summary
         if Path(target).resolve() != Path(self.out).resolve():
             summary = {**summary, "runs": [dict(r) for r in summary["runs"]]}
@@ -313,20 +307,20 @@ def run(cases: str | Sequence[str] | None = None, engines: str | Sequence[str] |
 
     case_names = _names("cases", cases)
     engine_names = _names("engines", engines)
-    jobs = _positive_int("--jobs", jobs)
+    jobs = positive_int("--jobs", jobs)
     timeout = timeout_seconds(timeout_s)
-    folder = _output_dir(None if out is None else os.fspath(out))
+    folder = output_dir(None if out is None else os.fspath(out))
     if out is None:
         folder = _fresh(folder)
-    settings = _config(SimpleNamespace(config=config))
+    settings = load_config(config, known_engines=ENGINE_NAMES)
     sets = _params(params)
     sweeps = _sweep(sweep, sets)
     request = Request(cases=case_names or (), suite=suite,
-                      variants=_variants_factory(sets, sweeps), overridden=bool(sets or sweeps),
+                      variants=variants_factory(sets, sweeps), overridden=bool(sets or sweeps),
                       engines=engine_names or None, out=folder, config=settings, jobs=jobs,
                       timeout_s=timeout, force=bool(force))
-    named = SimpleNamespace(engine=list(engine_names) if engine_names else None)
-    session = plan_session(request, lambda cfg: _select_engines(named, cfg),
+    names = list(engine_names) if engine_names else None
+    session = plan_session(request, lambda cfg: select_engines(names, cfg),
                            Progress(sys.stdout) if progress else None)
     for warning in session.warnings:
         warnings.warn(f"workbench: {warning}", stacklevel=2)

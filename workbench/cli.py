@@ -7,12 +7,10 @@ interrupted or went unstable where the variant did not expect it; 1 some check f
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import math
 import os
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,10 +18,15 @@ from typing import Any
 from .engines import ENGINE_NAMES, all_engines, check_engine_name, get_engine
 from .errors import InputError, WorkbenchError
 from .profile import Config, load_config
+from .request import (
+    MAX_SWEEP_VALUES,
+    output_dir,
+    positive_int,
+    select_engines,
+    variants_factory,
+)
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_RUN = 0, 1, 2, 3
-#: A sweep of more values than this is refused (each value is a run on every engine).
-MAX_SWEEP_VALUES = 10_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -242,93 +245,6 @@ def cmd_render(args) -> int:
 
 
 # --- run ---------------------------------------------------------------------------------
-def _variants_factory(sets: dict[str, str], sweeps: list[tuple[str, list[str]]]):
-    def variants(case) -> list[dict[str, Any]]:
-        if not sweeps:
-            return [dict(sets)]
-        names = [n for n, _ in sweeps]
-        out = []
-        for combo in itertools.product(*(vals for _, vals in sweeps)):
-            v = dict(sets)
-            v.update(zip(names, combo, strict=True))
-            out.append(v)
-        return out
-    return variants
-
-
-def _select_engines(args, config: Config):
-    if args.engine:
-        twice = sorted({n for n in args.engine if args.engine.count(n) > 1})
-        if twice:
-            raise InputError("--engine", twice[0], "each engine once")
-        engines = []
-        for name in args.engine:
-            engine = get_engine(check_engine_name(name, config), config)
-            if not engine.available():
-                _refuse_configured(engine)
-                raise InputError("--engine", name, "an available engine (see workbench doctor)",
-                                 engine.availability().reason)
-            engines.append(engine)
-        return engines
-    engines = []
-    for engine in all_engines(config):
-        if engine.available():
-            engines.append(engine)
-        else:
-            _refuse_configured(engine)
-    return engines
-
-
-def _refuse_configured(engine) -> None:
-    """A configuration file that names an executable that cannot be used, or an alias that
-    cannot run here, is bad input (exit 2, naming the file, the key and the value), not an
-    engine silently left out: the user asked for it by writing it down."""
-    if engine.profile.executable:
-        raise InputError(f"{engine.profile.source}: [engines.{engine.name}] executable",
-                         engine.profile.executable,
-                         "the path of an executable file that runs the engine",
-                         engine.availability().reason)
-    if engine.name != engine.adapter:
-        raise InputError(f"{engine.profile.source}: [engines.{engine.name}] adapter",
-                         engine.adapter, f"an adapter that can run here (or an executable "
-                         f"key for this alias's build of {engine.adapter})",
-                         engine.availability().reason)
-
-
-def _positive_int(option: str, value, *, allow_none: bool = True) -> int | None:
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise InputError(option, value, "an integer >= 1")
-    return value
-
-
-def _output_dir(text: str | None) -> Path:
-    """The --out folder: it must be a writable folder or creatable as one (and its ``runs``
-    a folder); nothing is created here, so bad input writes nothing."""
-    out = Path(text or f"results/run-{time.strftime('%Y%m%d-%H%M%S')}")
-    shown = str(out)
-    try:
-        if out.exists() and not out.is_dir():
-            raise InputError("--out", shown, "a folder (this is an existing file)")
-        if (out / "runs").exists() and not (out / "runs").is_dir():
-            raise InputError("--out", shown, "a results folder whose runs/ is a folder (here "
-                             "runs is a file)")
-        probe = out
-        while not probe.exists():
-            probe = probe.parent
-        if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-            raise InputError("--out", shown, "a folder this user can write (or create)",
-                             f"{probe} is not writable")
-        if probe.resolve().parts[:2] in (("/", "proc"), ("/", "sys")):
-            raise InputError("--out", shown, "a folder outside /proc and /sys")
-    except InputError:
-        raise
-    except (OSError, ValueError) as exc:
-        raise InputError("--out", shown, "a usable folder path", str(exc)) from exc
-    return out
-
-
 def cmd_run(args) -> int:
     """Parse the options, then plan, run, check and report through ``session`` (the code path
     ``workbench.run`` shares); print the plan, the progress and the outcome, and stop on
@@ -340,30 +256,31 @@ def cmd_run(args) -> int:
     from .session import RUN_REPORT_FORMATS, Request, plan_session, timeout_seconds
 
     # runner options first: a bad one is refused before any engine is probed
-    ranks = _positive_int("--mpi-ranks", args.mpi_ranks, allow_none=False)
-    jobs = _positive_int("--jobs", args.jobs)
+    ranks = positive_int("--mpi-ranks", args.mpi_ranks, allow_none=False)
+    jobs = positive_int("--jobs", args.jobs)
     timeout_s = timeout_seconds(args.timeout)
     slurm_opts = None
     if args.executor == "slurm":
         slurm_opts = SlurmOptions(partition=args.slurm_partition,
-                                  time_min=_positive_int("--slurm-time-min", args.slurm_time_min,
+                                  time_min=positive_int("--slurm-time-min", args.slurm_time_min,
                                                          allow_none=False),
-                                  cpus_per_task=_positive_int("--slurm-cpus-per-task",
+                                  cpus_per_task=positive_int("--slurm-cpus-per-task",
                                                               args.slurm_cpus_per_task))
     elif (args.slurm_partition is not None or args.slurm_cpus_per_task is not None
           or args.slurm_time_min != 60):
         raise InputError("--slurm-*", "(with --executor local)",
                          "SLURM options only with --executor slurm")
-    out = _output_dir(args.out)
+    out = output_dir(args.out)
     config = _config(args)
     sets = _sets(args)
     sweeps = _sweeps(args, sets)
     request = Request(cases=tuple(args.cases), suite=args.suite,
-                      variants=_variants_factory(sets, sweeps), overridden=bool(sets or sweeps),
+                      variants=variants_factory(sets, sweeps), overridden=bool(sets or sweeps),
                       engines=tuple(args.engine) if args.engine else None, out=out,
                       config=config, jobs=jobs, mpi_ranks=ranks, timeout_s=timeout_s,
                       force=args.force, executor=args.executor, slurm=slurm_opts)
-    session = plan_session(request, lambda cfg: _select_engines(args, cfg), Progress(sys.stdout))
+    session = plan_session(request, lambda cfg: select_engines(args.engine, cfg),
+                           Progress(sys.stdout))
     for warning in session.warnings:
         print(f"workbench: warning: {warning}", flush=True)
     mpi = f", {ranks} MPI ranks on {'/'.join(session.mpi_engines)}" if ranks > 1 else ""
@@ -435,7 +352,7 @@ def cmd_report(args) -> int:
     src = Path(args.dir)
     summary = load_summary(src)
     # validated before anything is written: a bad --out writes nothing
-    out = _output_dir(args.out) if args.out else src
+    out = output_dir(args.out) if args.out else src
     if out.resolve() != src.resolve():
         for run in summary["runs"]:
             found = resolve_run_dir(run, src)

@@ -44,7 +44,7 @@ from .suite import named_suite
 RUN_REPORT_FORMATS = ("md", "json", "junit", "html")
 
 #: The engines a run uses, given the configuration: the ones named, or every available one
-#: (``cli._select_engines``; its refusals are bad input).
+#: (``request.select_engines``; its refusals are bad input).
 EngineSelector = Callable[[Config], list[Engine]]
 
 

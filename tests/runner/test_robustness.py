@@ -21,9 +21,9 @@ import time
 import pytest
 
 from workbench import cli
-from workbench.cli import MAX_SWEEP_VALUES
 from workbench.engines import get_engine
 from workbench.profile import load_config
+from workbench.request import MAX_SWEEP_VALUES
 
 CASE = "elastic_impact"
 
