@@ -118,6 +118,14 @@ def errors(value: float, reference: float) -> tuple[float, float]:
     return abs_error, rel_error
 
 
+def relative_difference(value: float, reference: float) -> float:
+    """(value − reference)/|reference| with its sign (``errors`` keeps the magnitude); against
+    a zero reference 0 when equal, else ±inf."""
+    if reference == 0.0:
+        return 0.0 if value == 0.0 else math.copysign(math.inf, value)
+    return (value - reference) / abs(reference)
+
+
 def compare(value: float, reference: Reference, tolerance: Tolerance
             ) -> tuple[float, float, str, str]:
     """Compare one value with one reference: returns (abs_error, rel_error, verdict, reason)."""

@@ -13,8 +13,10 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from .checks import relative_difference
 from .declarations import declarations_of
 from .pairwise import finite_number
+from .summary_view import fmt_num
 
 #: A naive input "is off" when its error exceeds this or the faithful check's tolerance.
 OFF_THRESHOLD = 0.01
@@ -23,34 +25,37 @@ OFF_THRESHOLD = 0.01
 NAIVE_NOTE_KEY = "naive_translation"
 
 
-def _theory(checks: Sequence[Mapping[str, Any]], case: str, variant: str, engine: str,
-            observable: str) -> Mapping[str, Any] | None:
-    """The theory check of (case, variant, engine, observable), else any engine's (the theory
-    of a variant does not depend on the engine)."""
-    found = None
+def _theory_checks(checks: Sequence[Mapping[str, Any]]) -> dict[tuple, dict[str, Mapping]]:
+    """(case, variant, observable) -> {engine: its theory check}, built once per table."""
+    out: dict[tuple, dict[str, Mapping]] = {}
     for c in checks:
-        if (c["case"], c["variant"], c["observable"], c["reference_kind"]) != (
-                case, variant, observable, "theory"):
-            continue
-        if c["engine"] == engine:
-            return c
-        found = found or c
-    return found
+        if c["reference_kind"] == "theory":
+            out.setdefault((c["case"], c["variant"], c["observable"]), {}).setdefault(
+                c["engine"], c)
+    return out
+
+
+def _theory(index: Mapping[tuple, Mapping[str, Mapping]], case: str, variant: str, engine: str,
+            observable: str) -> Mapping[str, Any]:
+    """The theory check of (case, variant, engine, observable), else any engine's (the theory
+    of a variant does not depend on the engine), else {}."""
+    by_engine = index.get((case, variant, observable), {})
+    return by_engine.get(engine) or next(iter(by_engine.values()), {})
 
 
 def _error(value: float | None, reference: float | None) -> float | None:
-    """The signed relative error (the table shows its sign; ``checks.compare`` keeps the
-    magnitude only)."""
+    """The signed relative error the table shows, None without a value or a non-zero
+    reference."""
     if value is None or reference is None or reference == 0.0:
         return None
-    return (value - reference) / abs(reference)
+    return relative_difference(value, reference)
 
 
 def pitfall_rows(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     """One row per (case, pitfall, engine, observable) of the summary's declared pitfalls."""
     runs = {(r["case"], r["variant"], r["engine"]): r for r in summary.get("runs", [])}
     engines = list(dict.fromkeys(r["engine"] for r in summary.get("runs", [])))
-    checks = summary.get("checks", [])
+    theory = _theory_checks(summary.get("checks", []))
     rows = []
     for case, decl in declarations_of(summary).items():
         for pit in decl.pitfalls:
@@ -61,7 +66,7 @@ def pitfall_rows(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
                     continue
                 note = ((naive or {}).get("native_parameters") or {}).get(NAIVE_NOTE_KEY, "")
                 for obs in pit.observables:
-                    th = _theory(checks, case, pit.faithful_variant, engine, obs) or {}
+                    th = _theory(theory, case, pit.faithful_variant, engine, obs)
                     ref = finite_number(th.get("reference"))
                     tol = finite_number(th.get("tolerance"))
                     f_val = _value(faithful, obs)
@@ -79,7 +84,8 @@ def pitfall_rows(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
                         "naive_status": (naive or {}).get("status", "not run"),
                         "naive_value": n_val, "naive_error": n_err,
                         "tolerance": tol, "tolerance_kind": th.get("tolerance_kind"),
-                        "off": _is_off(naive, n_val, ref, tol, th.get("tolerance_kind")),
+                        "off": _is_off(naive, n_err, n_val, ref, tol,
+                                       th.get("tolerance_kind")),
                         "reason": pit.reason, "engine_note": note,
                     })
     return rows
@@ -91,16 +97,15 @@ def _value(run: Mapping[str, Any] | None, obs: str) -> float | None:
     return finite_number((run.get("observables") or {}).get(obs))
 
 
-def _is_off(naive: Mapping[str, Any] | None, value: float | None, reference: float | None,
-            tol: float | None, tol_kind: str | None) -> bool:
-    """The naive input missed the physics: more than 1 % off the reference and beyond the
+def _is_off(naive: Mapping[str, Any] | None, error: float | None, value: float | None,
+            reference: float | None, tol: float | None, tol_kind: str | None) -> bool:
+    """The naive input missed the physics: its relative ``error`` more than 1 % and beyond the
     faithful check's tolerance (relative, or absolute in the observable's unit), or a run that
     blew up (unstable)."""
     if naive is None:
         return False
     if naive.get("status") == "unstable":
         return True
-    error = _error(value, reference)
     if error is None:
         return False
     if tol_kind == "abs":
@@ -146,15 +151,14 @@ def _lead(rows: Sequence[Mapping[str, Any]]) -> str:
             "is the result, not a failure.")
 
 
-def pitfalls_lead(summary: Mapping[str, Any]) -> str:
-    """The pitfalls section's first sentence, or '' when the summary declares none."""
-    rows = pitfall_rows(summary)
+def pitfalls_lead(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The pitfalls section's first sentence (:func:`pitfall_rows`), or '' without rows."""
     return _lead(rows) if rows else ""
 
 
-def pitfalls_markdown(summary: Mapping[str, Any]) -> str:
-    """The report's pitfalls section (Markdown), or '' when the summary declares none."""
-    rows = pitfall_rows(summary)
+def pitfalls_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The report's pitfalls section (Markdown) of :func:`pitfall_rows`, or '' without
+    rows."""
     if not rows:
         return ""
     lines = ["## Pitfalls", "", _lead(rows), ""]
@@ -165,15 +169,11 @@ def pitfalls_markdown(summary: Mapping[str, Any]) -> str:
                   "naive input did |", "|---|---|---|---|---|---|---|---|"]
         for r in group:
             lines.append(f"| {case} | {r['engine']} | {r['observable']} | "
-                         f"{_num(r['reference'])} | {_pct(r['faithful_error'])} | "
+                         f"{fmt_num(r['reference'])} | {_pct(r['faithful_error'])} | "
                          f"{pitfall_status_text(r)} | {'**yes**' if r['off'] else 'no'} | "
                          f"{r['engine_note'] or '(the scenario as the pitfall sets it)'} |")
         lines.append("")
     return "\n".join(lines) + "\n"
-
-
-def _num(x: float | None) -> str:
-    return "—" if x is None else f"{x:.6g}"
 
 
 def _by_pitfall(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list]:
@@ -183,15 +183,15 @@ def _by_pitfall(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list
     return out
 
 
-def pitfall_groups(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """The pitfalls section's data for the HTML page: per pitfall its title, case, reason and
-    rows with their numbers as text."""
+def pitfall_groups(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The pitfalls section's data for the HTML page (:func:`pitfall_rows`): per pitfall its
+    title, case, reason and rows with their numbers as text."""
     groups = []
-    for (case, name), group in _by_pitfall(pitfall_rows(summary)).items():
+    for (case, name), group in _by_pitfall(rows).items():
         groups.append({"case": case, "name": name, "title": group[0]["title"],
                        "reason": group[0]["reason"],
                        "rows": [{"engine": r["engine"], "observable": r["observable"],
-                                 "reference": _num(r["reference"]),
+                                 "reference": fmt_num(r["reference"]),
                                  "faithful": _pct(r["faithful_error"]),
                                  "naive": pitfall_status_text(r), "off": r["off"],
                                  "grade": ("beyond" if r["off"] else "good")

@@ -28,7 +28,7 @@ from typing import Any
 
 from own_solver import strict_json
 
-from .curves import curve_checks
+from .curves import curve_checks, resolve_run_dir
 from .files import atomic_write_text
 from .pairwise import cross_engine_checks, is_cross_engine
 from .report_html import html_report
@@ -41,6 +41,19 @@ _PARAMETER_KEYS = ("params", "native_parameters")
 
 
 # --- the complete summary -------------------------------------------------------------------
+def relocated(summary: Mapping[str, Any], results_dir: Path, out_dir: Path) -> dict[str, Any]:
+    """The summary of ``results_dir`` for reports written into ``out_dir``: the same, or, in
+    another folder, a copy whose runs record their directories as absolute paths, so that the
+    report's run links and a later report of ``out_dir`` still find them."""
+    if Path(out_dir).resolve() == Path(results_dir).resolve():
+        return dict(summary)
+    runs = []
+    for run in summary["runs"]:
+        found = resolve_run_dir(run, results_dir)
+        runs.append(dict(run) if found is None else {**run, "run_dir": str(found.resolve())})
+    return {**summary, "runs": runs}
+
+
 def complete_summary(out_dir: Path | None, summary: Mapping[str, Any]) -> dict[str, Any]:
     """The summary with cross-engine and curve checks added (a new dict; input untouched)."""
     full = copy.deepcopy(dict(summary))

@@ -37,7 +37,7 @@ from .accuracy import Agreement, Error, accuracy_rows, agreement_rows, worse_tha
 from .curves import read_scenario, read_table, resolve_run_dir
 from .declarations import CaseDeclaration, Notes, declarations_of, find_sweeps, sweep_labels
 from .pairwise import finite_number
-from .pitfalls import pitfall_groups, pitfalls_lead
+from .pitfalls import pitfall_groups, pitfall_rows, pitfalls_lead
 from .scene3d import render_scenes
 from .summary_view import (
     NOT_JUDGED,
@@ -350,13 +350,14 @@ def html_report(summary: Mapping[str, Any], out_dir: Path, *, use_pyvista: bool 
     env = jinja2.Environment(autoescape=True, undefined=jinja2.StrictUndefined)
     env.filters["status_class"] = _status_class
     tables = env.from_string(_template_text("check_table.j2")).module
+    pitfall_table = pitfall_rows(summary)
     problems = [_check_view(c) for c in table_order(
         c for c in summary["checks"] if c["verdict"] in ("fail", "error"))]
     return env.from_string(_template_text("report.html.j2")).render(
         css=_template_text("report.css"), engines=engines, n_runs=len(summary["runs"]),
         n_checks=len(summary["checks"]), total_text=counts_text(total),
         written=time.strftime("%Y-%m-%d %H:%M:%S"), accuracy=_accuracy_view(summary),
-        pitfalls=pitfall_groups(summary), pitfalls_lead=pitfalls_lead(summary),
+        pitfalls=pitfall_groups(pitfall_table), pitfalls_lead=pitfalls_lead(pitfall_table),
         matrix_rows=matrix_rows, pairs=["–".join(pr) for pr in pairs], cases=cases,
         problems=problems, check_table=tables.check_table, family_tables=tables.family,
         verdicts=VERDICTS)

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .accuracy import AccuracyRow, Error, accuracy_rows, worse_than_default
-from .pitfalls import pitfalls_markdown
+from .pitfalls import pitfall_rows, pitfalls_markdown
 from .summary_view import (
     NOT_JUDGED,
     Cell,
@@ -96,7 +96,7 @@ def markdown(summary: Mapping[str, Any], out_dir: Path) -> str:
              "demonstrations are not counted.", ""]
     lines += _md_table(["case", "observable", "tolerance", *engines, "spread between engines"],
                        [_accuracy_cells(row) for row in accuracy_rows(summary)])
-    pitfalls = pitfalls_markdown(summary)
+    pitfalls = pitfalls_markdown(pitfall_rows(summary))
     if pitfalls:
         lines += ["", '<a id="pitfalls"></a>', "", pitfalls.rstrip("\n")]
     lines += ["", '<a id="summary"></a>', "", "## Summary matrix", "",

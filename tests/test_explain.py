@@ -14,6 +14,7 @@ import re
 
 import pytest
 
+from comparisons.checks import relative_difference
 from own_solver.normal import hertz_tangent_stiffness
 from workbench import cli, damping
 from workbench.cases import get_case
@@ -30,7 +31,6 @@ from workbench.equivalents import (
     ZETA,
     Contact,
     disagrees,
-    relative_difference,
     scenario_equivalents,
 )
 from workbench.errors import InputError

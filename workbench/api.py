@@ -143,8 +143,7 @@ class Results:
         into ``out`` (default: the results folder itself) and return the main one's path
         (``report.html`` when written, else the first format's file). Into another folder the
         runs' directories are recorded as absolute paths, so the report still finds them."""
-        from comparisons.curves import resolve_run_dir
-        from comparisons.report import FORMATS, write_reports
+        from comparisons.report import FORMATS, relocated, write_reports
 
         formats = FORMATS if formats is None else formats
         wanted = [formats] if isinstance(formats, str) else list(formats)
@@ -152,15 +151,9 @@ class Results:
         if bad or not wanted:
             raise InputError("formats", bad[0] if bad else wanted,
                              f"one or more of {', '.join(FORMATS)}")
-        target = self.out if out is None else output_dir(os.fspath(out))
-        summary = self.summary
-        if Path(target).resolve() != Path(self.out).resolve():
-            summary = {**summary, "runs": [dict(r) for r in summary["runs"]]}
-            for run in summary["runs"]:
-                found = resolve_run_dir(run, self.out)
-                if found is not None:
-                    run["run_dir"] = str(found.resolve())
-        return write_reports(Path(target), summary, list(dict.fromkeys(wanted)))
+        target = Path(self.out if out is None else output_dir(os.fspath(out)))
+        return write_reports(target, relocated(self.summary, Path(self.out), target),
+                             list(dict.fromkeys(wanted)))
 
     # --- an overview for the console and for notebooks ------------------------------------
     def _counts(self) -> tuple[Counter, Counter]:

@@ -344,8 +344,7 @@ def cmd_report(args) -> int:
     """Rewrite the reports of DIR, into DIR or into ``--out OUTDIR``. Into another folder the
     runs' directories are recorded as absolute paths, so that the report's run links and a
     later ``workbench report OUTDIR`` still find them."""
-    from comparisons.curves import resolve_run_dir
-    from comparisons.report import FORMATS, write_reports
+    from comparisons.report import FORMATS, relocated, write_reports
 
     from .records import load_summary
 
@@ -353,13 +352,8 @@ def cmd_report(args) -> int:
     summary = load_summary(src)
     # validated before anything is written: a bad --out writes nothing
     out = output_dir(args.out) if args.out else src
-    if out.resolve() != src.resolve():
-        for run in summary["runs"]:
-            found = resolve_run_dir(run, src)
-            if found is not None:
-                run["run_dir"] = str(found.resolve())
     formats = list(dict.fromkeys(args.format or FORMATS))
-    path = write_reports(out, summary, formats)
+    path = write_reports(out, relocated(summary, src, out), formats)
     _print_reports(out, formats, path)
     return EXIT_OK
 

@@ -15,10 +15,10 @@ engine is given and the rule it applies to them, never through a restated formul
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from comparisons.checks import relative_difference
 from own_solver.materials import contact_moduli, effective_mass, effective_radius
 from own_solver.normal import hertz_tangent_stiffness, normal_dashpot_coefficient
 
@@ -143,11 +143,15 @@ def contact_values(hooke: bool, overlap_m: float, *, r_star: float, m_star: floa
     return out
 
 
-def relative_difference(value: float, reference: float) -> float:
-    """(value − reference)/|reference|; against a zero reference 0 when equal, else ±inf."""
-    if reference == 0.0:
-        return 0.0 if value == 0.0 else math.copysign(math.inf, value)
-    return (value - reference) / abs(reference)
+def pair_effective_mass(m_i: float, fixed_i: bool, m_j: float | None = None,
+                        fixed_j: bool = False) -> float:
+    """m* of a sphere of mass m_i against a wall (``m_j`` None) or a sphere of mass m_j, a wall
+    or a fixed sphere being infinitely heavy (1/m = 0); two fixed spheres fall back to their
+    true masses (own_solver.materials.effective_mass)."""
+    inverse_i = 1.0 / m_i
+    inverse_j = 0.0 if m_j is None else 1.0 / m_j
+    return float(effective_mass(0.0 if fixed_i else inverse_i, 0.0 if fixed_j else inverse_j,
+                                inverse_i, inverse_j))
 
 
 def disagrees(value: float, reference: float) -> bool:
@@ -204,7 +208,7 @@ def scenario_equivalents(scenario: Scenario, contact: Contact) -> Equivalents:
     if contact.with_wall:
         wall = next(w for w in scenario.walls if w.id == contact.wall_id)
         other = scenario.material(wall.material)
-        inverse_radius = inverse_mass = true_inverse_mass = 0.0
+        inverse_radius, m_partner, partner_fixed = 0.0, None, False
         r_rule = "a flat wall (1/R = 0): R* = R"
         m_rule = "a wall does not move (1/m = 0): m* = m"
         other_text = (f"wall material {other.name} (rigid)" if other.rigid else
@@ -213,9 +217,8 @@ def scenario_equivalents(scenario: Scenario, contact: Contact) -> Equivalents:
     else:
         partner = scenario.sphere(contact.partner_id)
         other = scenario.material(partner.material)
-        inverse_radius = 1.0 / partner.radius_m
-        true_inverse_mass = 1.0 / partner.mass_kg
-        inverse_mass = 0.0 if partner.fixed else true_inverse_mass
+        inverse_radius, m_partner, partner_fixed = (1.0 / partner.radius_m, partner.mass_kg,
+                                                    partner.fixed)
         r_rule = f"radii {sphere.radius_m:g} m and {partner.radius_m:g} m"
         m_rule = ("the partner is held fixed (1/m = 0): m* = m" if partner.fixed else
                   f"masses {sphere.mass_kg:.6g} kg and {partner.mass_kg:.6g} kg")
@@ -223,10 +226,8 @@ def scenario_equivalents(scenario: Scenario, contact: Contact) -> Equivalents:
                       f"{other.youngs_modulus_Pa:.6g} Pa, ν = {other.poisson_ratio:g})")
     e_star, g_star = contact_moduli(mine.youngs_modulus_Pa, mine.poisson_ratio,
                                     other.youngs_modulus_Pa, other.poisson_ratio)
-    own_inverse_mass = 0.0 if sphere.fixed else 1.0 / sphere.mass_kg
     r_star = float(effective_radius(1.0 / sphere.radius_m, inverse_radius))
-    m_star = float(effective_mass(own_inverse_mass, inverse_mass, 1.0 / sphere.mass_kg,
-                                  true_inverse_mass))
+    m_star = pair_effective_mass(sphere.mass_kg, sphere.fixed, m_partner, partner_fixed)
     overlap = evaluation_overlap(scenario, contact)
     zeta = damping.damping_ratio(law.restitution, law.damping_law)
     values = contact_values(hooke, overlap, e_star=e_star, g_star=g_star, r_star=r_star,

@@ -14,6 +14,7 @@ import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from comparisons.checks import relative_difference
 from comparisons.declarations import Focus
 
 from .engines.base import Engine, Plan
@@ -25,7 +26,6 @@ from .equivalents import (
     Contact,
     Equivalents,
     disagrees,
-    relative_difference,
     scenario_equivalents,
 )
 from .scenario import Scenario

@@ -63,7 +63,7 @@ import pandas as pd
 
 from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.loads import hinge_terms
-from own_solver.materials import contact_moduli, effective_mass, effective_radius, sphere_mass
+from own_solver.materials import contact_moduli, effective_radius, sphere_mass
 from own_solver.tangential import TangentialRule, mindlin_stiffness
 
 from .. import damping
@@ -79,6 +79,7 @@ from ..equivalents import (
     Equivalents,
     contact_values,
     evaluation_overlap,
+    pair_effective_mass,
     restitution_rule,
 )
 from ..errors import InputError, ParseError, UnstableRun
@@ -526,12 +527,10 @@ def _equivalents(p: LammpsPlan, contact: Contact) -> Equivalents:
         r_j = partner.diameter_m / 2.0
         m_j = float(sphere_mass(r_j, partner.density_kg_m3))
         r_star = float(effective_radius(1.0 / r_i, 1.0 / r_j))
-        moving = (0.0 if sphere.fixed else 1.0 / m_i) + (0.0 if partner.fixed else 1.0 / m_j)
-        m_star = float(effective_mass(0.0 if sphere.fixed else 1.0 / m_i,
-                                      0.0 if partner.fixed else 1.0 / m_j, 1.0 / m_i, 1.0 / m_j))
+        m_star = pair_effective_mass(m_i, sphere.fixed, m_j, partner.fixed)
         r_rule = "R* = R_i R_j/(R_i + R_j) of the two atoms"
         m_rule = ("meff = m_i m_j/(m_i + m_j) of the two atoms; a fixed one is under fix "
-                  "freeze, so meff = the other's m" if moving and (sphere.fixed or partner.fixed)
+                  "freeze, so meff = the other's m" if sphere.fixed != partner.fixed
                   else "meff = m_i m_j/(m_i + m_j) of the two atoms")
     hertz = model.normal == "hertz"
     zeta = damping.zeta_standard(model.restitution)

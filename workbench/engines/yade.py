@@ -53,7 +53,7 @@ import jinja2
 import pandas as pd
 
 from own_solver.bonds import bond_stiffnesses, section_properties
-from own_solver.materials import contact_moduli, effective_mass, effective_radius, sphere_mass
+from own_solver.materials import contact_moduli, effective_radius, sphere_mass
 from own_solver.normal import hertz_force
 from own_solver.tangential import TangentialRule, mindlin_stiffness
 
@@ -71,6 +71,7 @@ from ..equivalents import (
     Equivalents,
     contact_values,
     evaluation_overlap,
+    pair_effective_mass,
 )
 from ..errors import ParseError
 from ..scenario import Scenario
@@ -533,8 +534,7 @@ def _equivalents(p: YadePlan, contact: Contact) -> Equivalents:
         other = dict(p.materials[partner.material].args)
         m_p = float(sphere_mass(partner.radius_m, other["density"]))
         r_star = float(effective_radius(1.0 / r, 1.0 / partner.radius_m))
-        m_star = float(effective_mass(0.0 if sphere.fixed else 1.0 / m,
-                                      0.0 if partner.fixed else 1.0 / m_p, 1.0 / m, 1.0 / m_p))
+        m_star = pair_effective_mass(m, sphere.fixed, m_p, partner.fixed)
         r_rule = "R* = D_a D_b/(D_a + D_b) of the two spheres' radii"
         m_rule = ("m̄ = m_a m_b/(m_a + m_b); a sphere that is not dynamic (fixed) counts as "
                   "infinitely heavy")
