@@ -42,9 +42,9 @@ Layout (no allocation per step, no Python per step):
   test_fast.py). The kick, the neighbour list and the bonds stay serial.
   The table values (fn, |ft|, the reported force) are computed only at output steps.
 
-Compiled with ``cache=True``: the machine code is written next to the kernel (``__pycache__``),
-so the many short ``python -m own_solver`` processes of the workbench load it instead of
-compiling. numba is imported lazily, only when this path runs.
+Compiled with ``cache=True``: the machine code is written to disk (``_kernel_cache`` says where
+and what it is keyed by), so the many short ``python -m own_solver`` processes of the workbench
+load it instead of compiling. numba is imported lazily, only when this path runs.
 """
 
 from __future__ import annotations

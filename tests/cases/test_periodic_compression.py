@@ -54,7 +54,7 @@ def test_the_periodic_cell_survives_the_canonical_form_and_others_keep_theirs():
     assert "periodic" not in json.loads(other.canonical_json())
 
 
-@pytest.mark.parametrize("engine", ["lammps", "liggghts", "yade"])
+@pytest.mark.parametrize("engine", ["liggghts"])
 def test_engines_that_do_not_render_a_cell_say_so(engine):
     support = get_engine(engine).supports(CASE.build({"n_particles": 40}))
     assert not support.ok and "periodic cell" in support.reason

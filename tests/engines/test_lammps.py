@@ -10,7 +10,9 @@ installed build (GRANULAR and BPM), the contacts table of an impact and its forc
 docs/engines.md#clamped-restitution-check with the reported force never attractive
 (``limit_damping``), contact-only forces (a resting sphere reports m g), fixed spheres (under a
 load that is not in the force, and the clamped root of a bonded chain), Cundall local damping,
-and the golden inputs run. Each physics reference is the cases' own (``Case.theory`` and
+the golden inputs run, and the periodic box (the servo's law and timing on a lattice whose
+stress is a Hertz force of the box's side, and the periodic_compression acceptance at 32
+spheres). Each physics reference is the cases' own (``Case.theory`` and
 ``Case.tolerance_for``, or workbench/cases/theory.py). The physics of the default suite on
 LAMMPS — Hertz impacts, restitution in the three damping arms, the incline and rolling
 resistance, the bonded beam in bending and tension, a time step above the critical one — and its
@@ -22,6 +24,7 @@ Regenerate the golden inputs with ``WORKBENCH_REGEN_GOLDEN=1``.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from pathlib import Path
 
@@ -37,15 +40,19 @@ from case_runs import (
 )
 from golden_compare import check_golden
 
+from comparisons import homogenisation as hg
 from comparisons.checks import compare
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
+from own_solver.normal import hertz_force
+from own_solver.periodic import servo_strain_rate
 from workbench import damping
 from workbench.cases import get_case
 from workbench.cases import theory as th
 from workbench.engines import lammps as lammps_module
 from workbench.engines.base import Unsupported
 from workbench.engines.lammps import (
+    CELL_FILE,
     CONTACTS_FILE,
     LammpsEngine,
     LammpsPlan,
@@ -53,6 +60,7 @@ from workbench.engines.lammps import (
     load_expression,
     partner_material,
 )
+from workbench.errors import ParseError
 from workbench.scenario import (
     Bond,
     BondMaterial,
@@ -60,10 +68,12 @@ from workbench.scenario import (
     ContactLaw,
     Load,
     Material,
+    PeriodicCell,
     Scenario,
     Sphere,
     Wall,
 )
+from workbench.trajectory import CELL_COLUMNS
 
 
 def effective_modulus(e1, nu1, e2, nu2):
@@ -209,6 +219,68 @@ def test_declared_data(engine):
                                                                 "log.lammps")
 
 
+# --- pure: the periodic cell --------------------------------------------------------------------
+
+def test_a_periodic_cell_is_a_periodic_box_deformed_by_the_servo_and_reported(engine):
+    sc = periodic_lattice()
+    cell = sc.periodic
+    assert engine.supports(sc)
+    plan = engine.plan(sc)
+    assert plan.box == (0.0, cell.lengths_m[0], 0.0, cell.lengths_m[1], 0.0, cell.lengths_m[2])
+    native = engine.native_parameters(sc)
+    assert native["periodic.boundary"] == "p p p"
+    assert [native[f"periodic.lengths_m[{a}]"] for a in "xyz"] == list(cell.lengths_m)
+    assert (native["periodic.servo.target_mean_stress_Pa"], native["periodic.servo.gain_1_s"],
+            native["periodic.servo.max_strain_rate_1_s"]) == (
+        cell.target_mean_stress_Pa, cell.servo_gain_1_s, cell.max_strain_rate_1_s)
+    assert "NULL virial" in native["periodic.servo.pressure"]
+    lines = engine.render(sc).files["in.lammps"].splitlines()
+    assert "boundary p p p" in lines and "comm_modify vel yes" in lines
+    assert "compute servo_pressure all pressure NULL virial" in lines
+    assert any(x.startswith("fix deform all deform 1 x variable v_dx v_vx y variable") and
+               x.endswith("remap x units box") for x in lines)
+    # a scenario without a cell keeps its fixed box and no servo
+    plain = engine.render(wall_impact()).files["in.lammps"]
+    assert "boundary f f f" in plain.splitlines() and "deform" not in plain
+    assert not any(k.startswith("periodic.") for k in engine.native_parameters(wall_impact()))
+
+
+def test_the_cell_table_is_read_from_fix_print_and_its_absence_is_a_parse_error(engine,
+                                                                                tmp_path):
+    sc = periodic_lattice()
+    with pytest.raises(ParseError, match=CELL_FILE):
+        engine._read_cell(tmp_path, sc, {})
+    (tmp_path / CELL_FILE).write_text("# step lx ly lz pxx pyy pzz\n"
+                                      "0 0.024 0.024 0.024 1.5 2.5 3.5\n"
+                                      "7 0.023 0.0231 0.0232 4 5 6\n")
+    cell = engine._read_cell(tmp_path, sc, {})
+    assert tuple(cell.columns) == CELL_COLUMNS
+    assert cell["t_s"].tolist() == [0.0, 7 * sc.dt_s]
+    assert cell.iloc[1][["ly_m", "sxx_Pa", "szz_Pa"]].tolist() == [0.0231, 4.0, 6.0]
+    assert engine._read_cell(tmp_path, wall_impact(), {}) is None
+
+
+def test_a_pair_across_a_face_of_the_periodic_box_gets_its_minimum_image_branch(engine,
+                                                                                tmp_path):
+    # sphere 1 near x = 0 touches sphere 2 near x = L through the face: the force on 1 by 2
+    # points to +x (away from 2's image at x - L), not to -x (away from 2 in the box)
+    sc = periodic_lattice()
+    length, delta, f_n = sc.periodic.lengths_m[0], 1e-6, 3.0
+    x = {1: R - delta / 2, 2: length - R + delta / 2}
+    (tmp_path / CONTACTS_FILE).write_text(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n"
+        "0 1\nITEM: ENTRIES c_pair_ids[1] c_pair_ids[2] c_pair_local[1] c_pair_local[2] "
+        "c_pair_local[3] c_pair_local[4] c_pair_local[5] c_pair_local[6]\n"
+        f"1 2 {2 * R - delta!r} {f_n} 0.0 0.0 0.0 0.0\n")
+    table = [(0, {"id": np.array([1.0, 2.0]), "x": np.array([x[1], x[2]]),
+                  "y": np.full(2, R), "z": np.full(2, R)})]
+    (tmp_path / CELL_FILE).write_text(f"0 {length!r} {length!r} {length!r} 0 0 0\n")
+    cell = engine._read_cell(tmp_path, sc, {})
+    row = engine._read_contacts(tmp_path, sc, table, None, cell).iloc[0]
+    assert (row["fx_N"], row["fy_N"], row["fz_N"]) == pytest.approx((f_n, 0.0, 0.0), abs=1e-12)
+    assert row["overlap_m"] == pytest.approx(delta, rel=1e-9)
+
+
 # --- golden inputs --------------------------------------------------------------------------
 
 BOND = dict(youngs_modulus_Pa=1.0e8, poisson_ratio=0.25, tensile_strength_Pa=1.0e6,
@@ -275,11 +347,41 @@ def golden_scenarios():
                                            damping_law="standard", tangential_damping=False),
         dt_s=1e-6, duration_s=1e-3, output_every=10)
     return {"wall_impact": wall_impact(), "mixed_materials_tilted_wall": mixed,
-            "hooke_tension": hooke, "cantilever": cantilever(6, tip_load=0.5)}
+            "hooke_tension": hooke, "cantilever": cantilever(6, tip_load=0.5),
+            "periodic_lattice": periodic_lattice()}
+
+
+#: The periodic lattice's servo: p* = 1.25 p_0, so the box is squeezed at the largest rate
+#: for its first 55 steps and in proportion to the error for the other 145.
+LATTICE_TARGET, LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S = 1.25, 50.0, 6.0
+LATTICE_DT_S, LATTICE_STEPS = 1e-7, 200
+
+
+def lattice_stress(length_m, n=3):
+    """The mean stress of a simple cubic lattice of n³ spheres in a periodic box of side L,
+    each touching its six neighbours at the spacing a = L/n: f(2R − a)/a² with LAMMPS's Hertz
+    force of the one E, ν (Love–Weber: 3 n³ contacts of branch a over V = L³)."""
+    a = length_m / n
+    return float(hertz_force(lammps_moduli(E, NU)[0], R / 2, 2 * R - a)) / a ** 2
+
+
+def periodic_lattice(n=3, overlap=1e-3 * R):
+    """n³ glass spheres at rest on a simple cubic lattice of spacing 2R − overlap filling a
+    periodic box, every pair of neighbours (those across the faces included) in contact; the
+    servo's target LATTICE_TARGET times the lattice's stress, output every step. By symmetry
+    no sphere moves but with the box, so every number is a Hertz force of the box's side."""
+    a = 2 * R - overlap
+    spheres = tuple(sphere(k + 1, tuple((c + 0.5) * a for c in cell))
+                    for k, cell in enumerate(itertools.product(range(n), repeat=3)))
+    cell = PeriodicCell((n * a,) * 3, LATTICE_TARGET * lattice_stress(n * a, n),
+                        LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S)
+    return Scenario(name="periodic_lattice", materials=(GLASS,), spheres=spheres,
+                    contact=ContactLaw(restitution=0.5, friction=0.3), dt_s=LATTICE_DT_S,
+                    duration_s=LATTICE_STEPS * LATTICE_DT_S, output_every=1, periodic=cell)
 
 
 @pytest.mark.parametrize("name", ["cantilever", "hooke_tension", "mixed_materials_tilted_wall",
-                                  "wall_impact"])
+                                  "periodic_lattice", "wall_impact"])
 def test_rendered_input_matches_the_golden_file(engine, name):
     bundle = engine.render(golden_scenarios()[name])
     for fname in ("in.lammps", "spheres.data"):
@@ -484,3 +586,63 @@ def test_a_fixed_sphere_is_an_infinitely_heavy_partner_under_fix_freeze(engine, 
     assert (fixed["x_m"] == 0.0).all()
     np.testing.assert_allclose(fixed["fx_N"], -moving["fx_N"], rtol=0.0,
                                atol=1e-9 * elastic.max_normal_force_N)
+
+
+# --- real engine: the periodic cell -----------------------------------------------------------
+
+@pytest.mark.engine
+def test_the_servo_deforms_the_box_by_the_law_from_the_pressure_of_the_steps_forces(engine,
+                                                                                   tmp_path):
+    """The periodic lattice, output every step: a cell-table row holds the box after that
+    step's deformation and the pressure of that step's forces, which were computed in the box
+    of the row before. So the pressure is the lattice's Hertz stress of the previous row's box,
+    and each length grew by clip(g (p − p*)/p*, ±ε̇_max) dt of the row's own pressure, through
+    the clipped start and the proportional approach (own_solver.periodic.servo_strain_rate,
+    the law's one home). At t = 0 (nothing deformed yet) the Love–Weber stress of the contacts
+    table, every pair across a face in it with its image's branch, is the box's stress."""
+    sc = periodic_lattice()
+    servo = sc.periodic
+    traj = run(engine, sc, tmp_path, "periodic_lattice")
+    cell = traj.cell.sort_values("t_s")
+    assert len(cell) == LATTICE_STEPS + 1 and (np.diff(cell["t_s"]) > 0).all()
+    length = cell["lx_m"].to_numpy()
+    assert (cell["ly_m"].to_numpy() == length).all() and (cell["lz_m"].to_numpy() == length).all()
+    assert length[0] == servo.lengths_m[0]
+    pressure = cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].mean(axis=1).to_numpy()
+    box_of_forces = np.concatenate([length[:1], length[:-1]])
+    expected = [lattice_stress(L) for L in box_of_forces]
+    np.testing.assert_allclose(pressure, expected, rtol=1e-9)
+    raw = servo.servo_gain_1_s * (pressure - servo.target_mean_stress_Pa) / \
+        servo.target_mean_stress_Pa
+    rate = np.array([servo_strain_rate(p, servo.target_mean_stress_Pa, servo.servo_gain_1_s,
+                                       servo.max_strain_rate_1_s) for p in pressure])
+    assert (np.abs(raw) > servo.max_strain_rate_1_s).sum() > 10  # clipped
+    assert (np.abs(raw) < servo.max_strain_rate_1_s).sum() > 100  # proportional
+    np.testing.assert_allclose(length[1:] / length[:-1] - 1.0, rate[1:] * sc.dt_s, rtol=1e-6)
+    first = traj.particles[traj.particles["t_s"] == 0.0]
+    contacts = traj.contacts[traj.contacts["t_s"] == 0.0]
+    assert len(contacts) == 3 * len(sc.spheres)
+    stress = hg.love_weber(hg.contact_set(first, contacts, cell_m=(length[0],) * 3),
+                           length[0] ** 3)
+    assert stress.mean_Pa == pytest.approx(pressure[0], rel=1e-9)
+
+
+@pytest.mark.engine
+def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_box_stress(
+        engine, tmp_path):
+    """The case's acceptance on LAMMPS at 32 spheres (own's set-up in
+    tests/cases/test_periodic_compression.py): the servo holds the box within 1 % of the target
+    by both stresses, the Love–Weber stress of the contacts table equals LAMMPS's box stress
+    within 0.1 % (measured 1e-7: the forces of the contacts table are recomputed at the output
+    step), and every theory check passes."""
+    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
+                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
+    r = run_case(engine, tmp_path, "periodic_compression", overrides, "periodic-32")
+    target = r.params["target_mean_stress_Pa"]
+    assert abs(r.observed["mean_stress_Pa"] / target - 1) < 0.01
+    assert abs(r.observed["boundary_stress_Pa"] / target - 1) < 0.01
+    rows = r.case.checks(r.params, r.observed, engine.name)
+    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
+    assert identity.verdict == "pass" and identity.rel_error < 1e-3
+    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
+    assert 0.5 < r.observed["packing_fraction"] < 0.66

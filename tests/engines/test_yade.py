@@ -20,11 +20,13 @@ from pathlib import Path
 import jinja2
 import numpy as np
 import pytest
+from case_runs import run_case
 from golden_compare import check_golden
 
 from own_solver.materials import contact_moduli
 from own_solver.normal import hertz_force
 from workbench import damping
+from workbench.cases import get_case
 from workbench.cases.theory import hertz_impact, hertz_impact_history, hertz_static_overlap
 from workbench.engines import yade_driver
 from workbench.engines.base import InputBundle, Unsupported
@@ -37,6 +39,7 @@ from workbench.engines.yade import (
     YadeEngine,
     YadePlan,
     _environment,
+    servo_source,
 )
 from workbench.errors import EngineRunError, UnstableRun
 from workbench.scenario import (
@@ -75,6 +78,7 @@ MASS = 4.0 / 3.0 * math.pi * R**3 * RHO
 GLASS = Material("glass", E, NU)
 RIGID = Material("rigid", math.inf, NU)
 FLOOR = Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "rigid")
+PERIODIC = get_case("periodic_compression")
 
 
 @pytest.fixture(scope="module")
@@ -185,8 +189,9 @@ def test_the_bundle_carries_the_packaged_driver_and_the_plan_as_data(engine):
     assert data["spheres"][0]["center_m"] == list(sc.spheres[0].position_m)
     assert data["walls"] == [{"id": -1, "position_m": 0.0, "axis": 2, "sense": 1, "material": 1}]
     # the data file holds exactly the plan's fields (the scenario travels in scenario.json),
-    # the naive translation's two only when they depart from the faithful input
-    fields = {f.name for f in dataclasses.fields(YadePlan)} - {"scenario", "native"}
+    # the naive translation's two only when they depart from the faithful input, the periodic
+    # cell only in a periodic run
+    fields = {f.name for f in dataclasses.fields(YadePlan)} - {"scenario", "native", "periodic"}
     assert set(data) == fields - {"wall_hertzian", "en"} | {"format"}
     naive = json.loads(engine.render(dataclasses.replace(sc, translation="naive")).files[
         DATA_FILE])
@@ -363,6 +368,32 @@ def test_bonded_scenarios_with_walls_or_unequal_radii_are_unsupported(engine):
     big = Sphere(3, sc.spheres[2].position_m, 1.5 * sc.spheres[2].radius_m, RHO, "bond_spheres")
     uneven = Scenario(**{**sc.__dict__, "spheres": sc.spheres[:2] + (big,)})
     assert not engine.supports(uneven) and "same radius" in engine.supports(uneven).reason
+
+
+def test_a_periodic_cell_is_rendered_with_its_servo_and_reported_in_yades_terms(engine):
+    """docs/engines.md#yade-periodic-cell: the data file's ``periodic`` (the cell, homoDeform
+    2, the servo's numbers), own_solver's servo law in the bundle, the native parameters; a
+    scenario without a cell carries none of them (its input and run key are unchanged)."""
+    sc = PERIODIC.build({"n_particles": 40})
+    assert engine.supports(sc).ok and "periodic-cell" in engine.capabilities()
+    bundle = engine.render(sc)
+    data = json.loads(bundle.files[DATA_FILE])
+    cell = sc.periodic
+    assert data["periodic"] == {"lengths_m": list(cell.lengths_m), "homoDeform": 2,
+                                "target_mean_stress_Pa": cell.target_mean_stress_Pa,
+                                "servo_gain_1_s": cell.servo_gain_1_s,
+                                "max_strain_rate_1_s": cell.max_strain_rate_1_s}
+    assert data["walls"] == [] and data["gravity_m_s2"] == [0.0, 0.0, 0.0]
+    assert bundle.files[yade_driver.SERVO_FILE] == servo_source()
+    native = engine.native_parameters(sc)
+    assert [native[f"periodic.lengths_m[{a}]"] for a in "xyz"] == list(cell.lengths_m)
+    assert (native["periodic.servo.target_mean_stress_Pa"], native["periodic.servo.gain_1_s"],
+            native["periodic.servo.max_strain_rate_1_s"]) == (1e4, 10.0, 10.0)
+    assert native["periodic.O.cell.homoDeform"] == 2
+    plain = engine.render(wall_impact())
+    assert yade_driver.SERVO_FILE not in plain.files
+    assert "periodic" not in json.loads(plain.files[DATA_FILE])
+    assert not any(k.startswith("periodic.") for k in engine.native_parameters(wall_impact()))
 
 
 # --- real engine ----------------------------------------------------------------------------
@@ -737,6 +768,39 @@ def test_bond_breaks_in_shear_at_tau_c_times_area_by_force_alone(engine, tmp_pat
 
 
 # --- sanity and process handling ------------------------------------------------------------
+
+@pytest.mark.engine
+def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_cell(engine,
+                                                                               tmp_path):
+    """The acceptance on YADE, as own's (tests/cases/test_periodic_compression.py, 32 spheres, a
+    few seconds): the target within 1 % for both stresses, the Love–Weber stress of the
+    contacts table equal to YADE's getStress within 0.1 %, every theory check passing. Also:
+    the cell table from t = 0 at every output time; the servo at the top rate from the first
+    step (L(t_1)/L_0 = (1 − ε̇_max dt)^k within half a step's strain: one step more or less is
+    a whole step's, and the gas barely touches before t_1); fluctuation velocities (a sphere
+    that has touched nothing yet is at rest, where its total velocity is ε̇ x)."""
+    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
+                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
+    r = run_case(engine, tmp_path, "periodic_compression", overrides, "periodic-32")
+    target = r.params["target_mean_stress_Pa"]
+    for name in ("mean_stress_Pa", "boundary_stress_Pa"):
+        assert abs(measured(f"periodic 32 {name}", r.observed[name], target) / target - 1) < 0.01
+    rows = r.case.checks(r.params, r.observed, engine.name)
+    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
+    assert identity.verdict == "pass" and identity.rel_error < 1e-3
+    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
+    assert 0.5 < r.observed["packing_fraction"] < 0.66
+    cell, p = r.traj.cell, r.traj.particles
+    assert list(cell["t_s"]) == sorted(p["t_s"].unique())
+    assert tuple(cell[["lx_m", "ly_m", "lz_m"]].iloc[0]) == r.scenario.periodic.lengths_m
+    assert (cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].iloc[0] == 0.0).all()
+    rate, dt, k = r.params["max_strain_rate_1_s"], r.scenario.dt_s, r.scenario.output_every
+    ratio = cell["lx_m"].iloc[1] / cell["lx_m"].iloc[0]
+    assert abs(ratio / (1.0 - rate * dt) ** k - 1.0) < 0.5 * rate * dt
+    first = p[p["t_s"] == cell["t_s"].iloc[1]]
+    speed = np.linalg.norm(first[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy(), axis=1)
+    assert (speed < 1e-12).sum() >= len(speed) // 2
+
 
 @pytest.mark.engine
 def test_a_forced_too_large_time_step_is_detected_as_unstable(engine, tmp_path):

@@ -6,6 +6,7 @@ Python namespace (a leapfrog integrator, no contacts)."""
 from __future__ import annotations
 
 import ast
+import itertools
 import json
 import math
 import shutil
@@ -20,10 +21,12 @@ import pytest
 import own_solver
 from own_solver.loads import piecewise_linear
 from own_solver.normal import hertz_energy, hertz_force, hooke_energy
+from own_solver.periodic import servo_strain_rate
 from own_solver.tangential import spring_energy
 from workbench.engines import yade_driver as drv
-from workbench.engines.yade import loads_source, plan, plan_data
+from workbench.engines.yade import loads_source, plan, plan_data, servo_source
 from workbench.scenario import ContactLaw, Load, Material, Scenario, Sphere
+from workbench.trajectory import CELL_COLUMNS
 
 DRIVER = Path(drv.__file__)
 STDLIB = {"__future__", "gc", "importlib", "json", "math", "socketserver", "threading", "time"}
@@ -89,6 +92,60 @@ def test_load_work_is_the_trapezoid_of_the_forces_over_the_step():
     w = drv.load_work_step(vec(1.0, 0.0, 0.0), vec(3.0, 0.0, 0.0), vec(0.5, 1.0, 0.0),
                            vec(0.0, 0.0, 0.0))
     assert w == 0.5 * (1.0 + 3.0) * 0.5
+
+
+# --- the periodic cell ------------------------------------------------------------------------
+
+def test_the_bundle_carries_own_solvers_servo_law_and_the_copy_runs_alone():
+    """The servo is own_solver.periodic.servo_strain_rate itself: the bundle's copy, executed
+    with nothing else in its namespace, gives the same rate for errors on both sides of the
+    target, within and beyond the clip."""
+    namespace: dict = {}
+    exec(compile(servo_source(), drv.SERVO_FILE, "exec"), namespace)
+    copy = namespace["servo_strain_rate"]
+    for args in itertools.product((0.0, 5e3, 9.99e3, 1e4, 1.2e4, 1e6), (1e4, 3.0),
+                                  (10.0, 0.5), (10.0, 2.0)):
+        assert copy(*args) == servo_strain_rate(*args)
+    assert copy(0.0, 1e4, 10.0, 4.0) == -4.0 and copy(1.1e4, 1e4, 10.0, 4.0) == 1.0
+
+
+@pytest.mark.skipif(not Path("/usr/bin/python3").exists(), reason="no system python3")
+def test_the_driver_imports_the_servo_copy_on_the_system_python(tmp_path):
+    shutil.copy(DRIVER, tmp_path / "yade_driver.py")
+    (tmp_path / drv.SERVO_FILE).write_text(servo_source())
+    code = ("import sys; sys.path.insert(0, '.'); import yade_driver as d; "
+            "print(d.servo_function()(5e3, 1e4, 10.0, 10.0))")
+    out = subprocess.run(["/usr/bin/python3", "-I", "-c", code], cwd=tmp_path, text=True,
+                         capture_output=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["-5.0"]
+
+
+def test_the_cell_table_has_the_trajectorys_columns_and_compression_is_positive():
+    assert drv.CELL_COLUMNS == CELL_COLUMNS
+    stress = np.array([[-3.0, 0.5, 0.0], [0.5, -6.0, 0.0], [0.0, 0.0, -9.0]])  # tension +
+    assert drv.mean_stress(stress) == 6.0
+    assert drv.cell_row(0.5, vec(1.0, 2.0, 3.0), stress) == (0.5, 1.0, 2.0, 3.0, 3.0, 6.0, 9.0)
+
+
+def test_the_fluctuation_velocity_is_exact_under_yades_homothetic_integration():
+    """A free sphere under a strain rate changed every step, integrated as NewtonIntegrator
+    does with homoDeform 2 (pkg/dem/NewtonIntegrator.cpp: v += dt (F/m + G_prev v), then
+    v += (G − G_prev) x, x += v dt; measured the same on 2023.02a): its fluctuation velocity
+    is its initial velocity at every hook; the affine field of the current position instead
+    is off by ε̇ dt v."""
+    dt, u = 1e-3, vec(0.1, -0.2, 0.05)
+    x, v, previous = vec(0.7, 0.3, 0.55), u.copy(), 0.0
+    worst_exact = worst_current = 0.0
+    for rate in (-1.0, -2.0, 0.5, 3.0, 3.0, -0.7, 0.0, 2.0, -5.0, 1.0, -1.0):
+        v = v + dt * previous * v + (rate - previous) * x    # the integrator of this step
+        x = x + dt * v
+        previous = rate                                       # the next hook
+        worst_exact = max(worst_exact, np.abs(drv.fluctuation_velocity(v, x, rate, dt)
+                                              - u).max())
+        worst_current = max(worst_current, np.abs(v - rate * x - u).max())
+    assert worst_exact < 1e-15
+    assert worst_current > 1e-3
 
 
 # --- the leapfrog realignment -----------------------------------------------------------------

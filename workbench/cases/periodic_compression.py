@@ -56,7 +56,20 @@ within: packing fraction 6 %, coordination number 11 %; the fabric's is the larg
 equal to the boundary's to 1e-15. With ``global_damping=0.3`` (seeds 1-8) the packing fraction
 was 0.568-0.592 and the coordination number 4.91-5.20; at 0.45 dt_crit (seeds 1-4, with it)
 0.581-0.584 and 5.02-5.18: the same statistics. The other engines' adapters should re-measure
-σ over their own runs when they add the case.
+σ over their own runs when they add the case. Measured on YADE 2023.02a at the defaults, seeds
+1-8: σ of the packing fraction 1.56 % (0.572-0.598), of the coordination number 1.82 %
+(4.98-5.24), the fabric anisotropy's standard deviation 0.0106 (0.024-0.052, mean 0.040); the
+mean stress ended at 10000.00-10001.3 Pa, the Love–Weber stress equal to the boundary's to
+5.5e-16; every cross-engine check against own passed on all eight seeds. Its packing
+fraction followed own's seed by seed (within 0.55 %, correlation 0.99 over the eight: the gas
+sets much of it), its coordination and fabric did not (up to 5 % and 0.022 apart), so the
+statement above holds for those two and is conservative for the first. Measured on LAMMPS
+(22 Jul 2025, the PyPI wheel) at the defaults, seeds 1-8: σ of the packing fraction 1.55 %
+(0.570-0.597), of the coordination number 2.51 % (4.99-5.37), the fabric anisotropy's standard
+deviation 0.0178 (0.017-0.066, mean 0.041); the mean stress ended at 9999.9-10000.5 Pa, the
+Love–Weber stress equal to the boundary's to 2e-8-5e-7 (its contacts table is recomputed after
+the step's deformation, docs/engines.md#lammps-periodic-box); every cross-engine check against
+own passed on all eight seeds.
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ from ..digest import files_identity
 from ..equivalents import NOT_STATED, Contact, Equivalents
 from ..errors import EngineRunError, EngineUnavailable, ParseError
 from ..profile import Profile
-from ..scenario import Scenario
+from ..scenario import PeriodicCell, Scenario
 from ..trajectory import Trajectory
 from .process import STDERR_FILE, STDOUT_FILE, RunRecord, run_command
 
@@ -376,6 +376,18 @@ def engine_tangential_history(scenario: Scenario, engine: type[Engine]) -> str:
 def scenario_file(scenario: Scenario) -> dict[str, str]:
     """Every bundle carries its scenario, so ``read(workdir)`` needs nothing else."""
     return {SCENARIO_FILE: json.dumps(scenario.to_dict(), sort_keys=True, indent=1)}
+
+
+def periodic_native(cell: PeriodicCell) -> dict[str, float]:
+    """The native parameters every adapter reports for a periodic cell the same way: its initial
+    lengths and its servo's target, gain and largest rate (an adapter adds how its engine
+    measures and deforms, in its own terms)."""
+    out = {f"periodic.lengths_m[{axis}]": length
+           for axis, length in zip("xyz", cell.lengths_m, strict=True)}
+    out.update({"periodic.servo.target_mean_stress_Pa": cell.target_mean_stress_Pa,
+                "periodic.servo.gain_1_s": cell.servo_gain_1_s,
+                "periodic.servo.max_strain_rate_1_s": cell.max_strain_rate_1_s})
+    return out
 
 
 def describe(engine: Engine) -> dict[str, Any]:

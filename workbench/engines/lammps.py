@@ -38,6 +38,11 @@ How the Scenario maps onto LAMMPS (units si; every number LAMMPS is given is in 
   :func:`own_solver.loads.hinge_terms`); gravity: ``fix gravity``; Cundall local damping:
   ``fix damping/cundall alpha alpha``
   (docs/engines.md#lammps-fixed-spheres-gravity-loads-and-local-damping).
+* Periodic cell: ``boundary p p p`` on the box [0, L); at the end of every step ``fix ave/time``
+  stores ``compute pressure NULL virial`` (the pair part of the step's forces), an equal-style
+  variable clips g (p − p*)/p*, and ``fix deform ... variable ... remap x`` makes each length
+  L (1 + rate dt); ``fix print`` writes the cell table at the dump steps
+  (docs/engines.md#lammps-periodic-box).
 * Output: ``fix store/force`` is defined after the walls and before gravity, loads and damping,
   so it holds exactly the contact + bond force at the step's positions; dumped with
   ``%.17g`` every ``output_every`` steps from step 0, with velocities at the same step (velocity
@@ -66,6 +71,7 @@ import pandas as pd
 from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli, effective_radius, sphere_mass
+from own_solver.periodic import minimum_image
 from own_solver.tangential import TangentialRule, mindlin_stiffness
 
 from .. import damping
@@ -86,7 +92,13 @@ from ..equivalents import (
 )
 from ..errors import InputError, ParseError, UnstableRun
 from ..scenario import Material, Scenario
-from ..trajectory import CONTACT_COLUMNS, CONTACT_FORCE_COLUMNS, Trajectory, mechanical_energy
+from ..trajectory import (
+    CELL_COLUMNS,
+    CONTACT_COLUMNS,
+    CONTACT_FORCE_COLUMNS,
+    Trajectory,
+    mechanical_energy,
+)
 from . import naive
 from .base import (
     Engine,
@@ -97,6 +109,7 @@ from .base import (
     Support,
     Unsupported,
     engine_tangential_history,
+    periodic_native,
     scenario_file,
 )
 from .logs import stepping_time_from_log
@@ -109,6 +122,7 @@ LOG_FILE = "log.lammps"
 PARTICLES_FILE = "particles.dump"
 CONTACTS_FILE = "contacts.dump"
 BROKEN_FILE = "broken.dump"
+CELL_FILE = "cell.txt"
 
 #: Strength given to LAMMPS for an infinite bond strength (the criterion's term is then 0 to
 #: machine precision); with both strengths infinite the bonds are declared unbreakable instead.
@@ -123,12 +137,19 @@ UNSTABLE_MARKERS = (r"Lost atoms", r"Non-numeric atom coords", r"Bond atoms? mis
 
 FEATURES = ("hertz", "hooke", "restitution", "tension_at_separation", "friction",
             "rolling_friction", "walls", "tilted_walls", "wall_materials", "gravity", "loads",
-            "fixed_spheres", "local_damping", "bonds", "contacts_table", "bonds_table", "mpi")
+            "fixed_spheres", "local_damping", "bonds", "contacts_table", "bonds_table", "mpi",
+            "periodic_cell")
 
 #: The bond coefficients in ``bond_coeff`` order (the installed version's source ``coeff()``;
 #: its doc page lists tau_bc before tau_tc).
 BOND_COEFFICIENTS = ("k_r", "k_s", "k_t", "k_b", "f_rc", "f_sc", "tau_tc", "tau_bc")
 BOND_CRITERION = "f_r/f_rc + |f_s|/f_sc + |tau_b|/tau_bc + |tau_t|/tau_tc >= 1"
+#: How the periodic servo measures and deforms (native parameters, docs/engines.md)
+PERIODIC_PRESSURE = ("compute pressure NULL virial (the pair virial of the step's forces over "
+                     "the box they were computed in; no kinetic part), stored by fix ave/time "
+                     "1 1 1 at the end of every step")
+PERIODIC_DEFORM = ("fix deform 1 x/y/z variable remap x: at the end of every step each length "
+                   "becomes L (1 + rate dt), rate = clip(g (p - p*)/p*, +-rate_max)")
 
 
 def num(value: float) -> str:
@@ -273,6 +294,19 @@ class LoadPlan:
 
 
 @dataclass(frozen=True)
+class PeriodicPlan:
+    """The periodic box and its stress servo (docs/engines.md#periodic-cell-and-stress-servo):
+    ``boundary p p p`` on the box [0, L), deformed every step by ``fix deform`` on x, y and z
+    to L (1 + ε̇ dt), ε̇ = clip(g (p − p*)/p*, ±ε̇_max) from the pair part of the pressure of
+    the step's forces."""
+
+    lengths_m: Vector
+    target_mean_stress_Pa: float
+    gain_1_s: float
+    max_strain_rate_1_s: float
+
+
+@dataclass(frozen=True)
 class LammpsPlan(Plan):
     type_materials: tuple[str, ...]  # atom type k + 1 is the k-th sphere material
     spheres: tuple[SpherePlan, ...]  # by id
@@ -291,6 +325,7 @@ class LammpsPlan(Plan):
     n_steps: int
     output_every: int
     thermo_every: int
+    periodic: PeriodicPlan | None = None
 
     @property
     def bonded(self) -> bool:
@@ -448,17 +483,23 @@ def _plan(scenario: Scenario) -> LammpsPlan:
                                                                             ld.forces_N))
                   for ld in scenario.loads)
     n_steps, output_every = int(scenario.n_steps), int(scenario.output_every)
+    cell = scenario.periodic
+    periodic = None if cell is None else PeriodicPlan(
+        lengths_m=_vector(cell.lengths_m), target_mean_stress_Pa=cell.target_mean_stress_Pa,
+        gain_1_s=cell.servo_gain_1_s, max_strain_rate_1_s=cell.max_strain_rate_1_s)
+    box = _box(scenario) if periodic is None else (
+        0.0, periodic.lengths_m[0], 0.0, periodic.lengths_m[1], 0.0, periodic.lengths_m[2])
     return LammpsPlan(
         scenario=scenario, native=MappingProxyType(_native(scenario, zeta, e_engine, types,
                                                            pairs, walls, bonds)),
         type_materials=tuple(names), spheres=spheres, pairs=pairs, walls=tuple(walls),
         bonds=tuple(bonds), bond_break=bond_break,
-        box=_box(scenario), skin_m=0.5 * r_max,
+        box=box, skin_m=0.5 * r_max,
         neighbor_style="nsq" if len(ordered) <= NSQ_MAX_SPHERES else "bin",
         comm_cutoff_m=(2.0 * max(b.length_m for b in bonds) + 0.5 * r_max) if bonds else None,
         gravity=gravity, loads=loads, local_damping=float(scenario.local_damping),
         dt_s=float(scenario.dt_s), n_steps=n_steps, output_every=output_every,
-        thermo_every=max(output_every, n_steps // 100, 1))
+        thermo_every=max(output_every, n_steps // 100, 1), periodic=periodic)
 
 
 def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, int],
@@ -503,6 +544,11 @@ def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, i
     if scenario.local_damping > 0:
         out["damping_cundall_gamma_lin"] = scenario.local_damping
         out["damping_cundall_gamma_ang"] = scenario.local_damping
+    if scenario.periodic is not None:
+        out["periodic.boundary"] = "p p p"
+        out.update(periodic_native(scenario.periodic))
+        out.update({"periodic.servo.pressure": PERIODIC_PRESSURE,
+                    "periodic.servo.deform": PERIODIC_DEFORM})
     return out
 
 
@@ -588,6 +634,14 @@ def _wall_text(w: WallModel) -> dict:
     return entry
 
 
+def _periodic_text(cell: PeriodicPlan) -> dict:
+    """The numbers of the servo block of ``in.lammps.j2``: the initial lengths (fix deform's
+    variable style gives the change from them), the target, gain and largest rate."""
+    return {"lengths": [num(x) for x in cell.lengths_m],
+            "target": num(cell.target_mean_stress_Pa), "gain": num(cell.gain_1_s),
+            "max_rate": num(cell.max_strain_rate_1_s)}
+
+
 def _render(p: LammpsPlan, engine_name: str) -> InputBundle:
     """The input script and data file from the plan alone (pure)."""
     env = template_environment("lammps", trim_blocks=False)
@@ -635,6 +689,9 @@ def _render(p: LammpsPlan, engine_name: str) -> InputBundle:
         "contacts_file": CONTACTS_FILE, "broken_file": BROKEN_FILE,
         "particles_file": PARTICLES_FILE, "particle_columns": " ".join(columns),
         "dt": num(p.dt_s), "n_steps": p.n_steps, "thermo_every": p.thermo_every,
+        "boundary": "f f f" if p.periodic is None else "p p p",
+        "periodic": _periodic_text(p.periodic) if p.periodic is not None else None,
+        "cell_file": CELL_FILE,
     }
     data_context = {"spheres": spheres, "n_types": len(p.type_materials), "bonded": bonded,
                     "bonds": bonds, "bond_types": bond_types, "atom_style": atom_style,
@@ -668,6 +725,7 @@ class LammpsEngine(Engine):
         + ": one additive criterion of the normal and shear forces and the bending and "
         "twisting moments, each over its strength (docs/engines.md#lammps-bonds)")}
     mpi = True
+    periodic_cell = True
 
     def __init__(self, profile=None) -> None:
         super().__init__(profile)
@@ -829,9 +887,30 @@ class LammpsEngine(Engine):
                 ("wz_rad_s", "omegaz"), ("fx_N", "f_contact_force[1]"),
                 ("fy_N", "f_contact_force[2]"), ("fz_N", "f_contact_force[3]"))}})
         bonds = self._read_bonds(workdir, scenario, table, evidence)
-        contacts = self._read_contacts(workdir, scenario, table, bonds)
+        cell = self._read_cell(workdir, scenario, evidence)
+        contacts = self._read_contacts(workdir, scenario, table, bonds, cell)
         energy = mechanical_energy(particles, scenario)
-        return Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy)
+        return Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy,
+                          **({} if cell is None else {"cell": cell}))
+
+    def _read_cell(self, workdir, scenario, evidence) -> pd.DataFrame | None:
+        """The cell table of a periodic run from ``fix print``'s file (step, the box lengths
+        after the step's deformation, Pxx Pyy Pzz of the servo's pressure); None otherwise."""
+        if scenario.periodic is None:
+            return None
+        path = workdir / CELL_FILE
+        if not path.exists():
+            raise ParseError(f"{CELL_FILE} missing (the periodic cell's table)", **evidence)
+        try:
+            rows = np.array([line.split() for line in path.read_text().splitlines()
+                             if line.strip() and not line.startswith("#")], dtype=float)
+        except ValueError as exc:
+            raise ParseError(f"{CELL_FILE} is unreadable: {exc}", **evidence) from exc
+        if rows.ndim != 2 or rows.shape[0] == 0 or rows.shape[1] != len(CELL_COLUMNS):
+            raise ParseError(f"{CELL_FILE} holds no rows of {len(CELL_COLUMNS)} columns "
+                             "(step, lx, ly, lz, pxx, pyy, pzz)", **evidence)
+        return pd.DataFrame({"t_s": np.rint(rows[:, 0]) * scenario.dt_s,
+                             **{name: rows[:, k] for k, name in enumerate(CELL_COLUMNS[1:], 1)}})
 
     def _read_bonds(self, workdir, scenario, table, evidence) -> pd.DataFrame | None:
         if not scenario.bonds:
@@ -856,7 +935,7 @@ class LammpsEngine(Engine):
                                  f"{n_intact} per {BROKEN_FILE}", **evidence)
         return pd.DataFrame(rows, columns=["t_s", "i", "j", "intact"])
 
-    def _read_contacts(self, workdir, scenario, table, bonds) -> pd.DataFrame:
+    def _read_contacts(self, workdir, scenario, table, bonds, cell=None) -> pd.DataFrame:
         """The contacts table with the force vector on sphere i by body j
         (docs/engines.md#per-contact-forces). A wall contact is flagged in its fix's
         ``contacts`` array, whose columns 2-4 are the force the wall put on the atom in the
@@ -864,10 +943,15 @@ class LammpsEngine(Engine):
         ``force``, the normal force on a along n = (x_a - x_b)/dist (repulsive positive), and
         p1-p3, the tangential force vector on a, both recomputed at the output step; i is the
         smaller id, so the vector is negated when a > b (a pair can come either way under
-        MPI)."""
+        MPI). In a periodic box (``cell``: its table) x_a - x_b is the minimum image with the
+        box's lengths of that step: pair/local lists a pair across a face once, with b's
+        image, whose centre the dump does not hold."""
         rows = []
         radius = {s.id: s.radius_m for s in scenario.spheres}
         dt = scenario.dt_s
+        cell_at = None if cell is None else {
+            round(t / dt): (lx, ly, lz) for t, lx, ly, lz in
+            cell[["t_s", "lx_m", "ly_m", "lz_m"]].itertuples(index=False)}
         walls = self.plan(scenario).walls
         positions = {}
         for step, col in table:
@@ -910,6 +994,13 @@ class LammpsEngine(Engine):
                 nowhere = np.zeros(3)
                 branch = (np.array([at.get(k, nowhere) for k in a.tolist()]).reshape(-1, 3)
                           - np.array([at.get(k, nowhere) for k in b.tolist()]).reshape(-1, 3))
+                if cell_at is not None:
+                    if step not in cell_at:
+                        raise ParseError(f"{CELL_FILE} has no row at step {step} of "
+                                         f"{CONTACTS_FILE}", engine=self.name, run_dir=workdir,
+                                         stderr_tail=output_tail(workdir))
+                    # a pair across a face of the periodic box meets b's image
+                    branch = minimum_image(branch, cell_at[step])[0]
                 on_a = force[:, None] * branch / dist[:, None] + data[:, 5:8]
                 on_i = np.where((a == i)[:, None], on_a, -on_a)[keep]
                 rows.extend(zip(np.full(int(keep.sum()), step * dt), i[keep].tolist(),

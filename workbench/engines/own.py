@@ -48,7 +48,16 @@ from ..errors import ParseError, UnstableRun
 from ..scenario import Scenario, to_model
 from ..trajectory import Trajectory
 from . import get_engine, naive
-from .base import Availability, Engine, InputBundle, ModelChoice, Plan, history_of, scenario_file
+from .base import (
+    Availability,
+    Engine,
+    InputBundle,
+    ModelChoice,
+    Plan,
+    history_of,
+    periodic_native,
+    scenario_file,
+)
 from .process import RunRecord
 
 MODEL_FILE = "model.json"
@@ -82,12 +91,7 @@ def _native(scenario: Scenario) -> dict[str, float | str]:
         out[f"poisson_ratio[{m.name}]"] = m.poisson_ratio
     out.update(_contact_constants(scenario))
     if scenario.periodic is not None:
-        cell = scenario.periodic
-        out.update({f"periodic.lengths_m[{axis}]": length
-                    for axis, length in zip("xyz", cell.lengths_m, strict=True)})
-        out.update({"periodic.servo.target_mean_stress_Pa": cell.target_mean_stress_Pa,
-                    "periodic.servo.gain_1_s": cell.servo_gain_1_s,
-                    "periodic.servo.max_strain_rate_1_s": cell.max_strain_rate_1_s})
+        out.update(periodic_native(scenario.periodic))
     return out
 
 

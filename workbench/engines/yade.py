@@ -36,6 +36,10 @@ docs/engines.md#yade):
   damping), not Hertz.
 * **sampling** (docs/engines.md#yade-output-and-realignment): realigned to the same t for x, v
   and f (the driver explains how).
+* **periodic cell** (docs/engines.md#periodic-cell-and-stress-servo): ``O.periodic``,
+  ``O.cell.setBox``, ``homoDeform`` 2; the servo sets ``O.cell.velGrad`` every step from
+  −tr(``utils.getStress()``)/3 with own_solver's servo law (its source is copied into the
+  bundle); the particle rows hold fluctuation velocities and ``cell.csv`` the cell table.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib.resources
+import inspect
 import json
 import math
 import re
@@ -55,6 +60,7 @@ import pandas as pd
 from own_solver.bonds import bond_stiffnesses, section_properties
 from own_solver.materials import contact_moduli, effective_radius, sphere_mass
 from own_solver.normal import hertz_force
+from own_solver.periodic import servo_strain_rate
 from own_solver.tangential import TangentialRule, mindlin_stiffness
 
 from ..damping import damping_ratio, thornton_gamma
@@ -85,6 +91,7 @@ from .base import (
     Plan,
     Unsupported,
     engine_tangential_history,
+    periodic_native,
     scenario_file,
 )
 from .process import RunRecord, probe
@@ -96,6 +103,10 @@ DATA_FILE = driver.DATA_FILE
 STATUS_FILE = driver.STATUS_FILE
 READBACK_FILE = driver.READBACK_FILE
 TIMING_FILE = driver.TIMING_FILE
+#: Cell.homoDeform given to a periodic cell: 2, 2023.02a's default, set so that no other
+#: default can change it: the spheres' velocities carry the affine field velGrad x, so they
+#: follow the cell (the driver's fluctuation velocity is exact for it, measured).
+HOMO_DEFORM = 2
 #: A rigid wall's Young's modulus as a multiple of the stiffest sphere material.
 RIGID_WALL_FACTOR = 1e16
 #: Poisson's ratio given to a rigid wall (its share of E* and G* is negligible anyway).
@@ -158,6 +169,18 @@ class LoadPlan:
 
 
 @dataclass(frozen=True)
+class PeriodicPlan:
+    """``O.periodic = True``, ``O.cell.setBox(*lengths_m)``, ``O.cell.homoDeform``; the servo's
+    target, gain and largest rate (docs/contracts.md#periodic-cell)."""
+
+    lengths_m: Vector
+    homoDeform: int
+    target_mean_stress_Pa: float
+    servo_gain_1_s: float
+    max_strain_rate_1_s: float
+
+
+@dataclass(frozen=True)
 class YadePlan(Plan):
     law: str  # hertz | hooke | cohfrict
     dt_s: float
@@ -176,6 +199,8 @@ class YadePlan(Plan):
     #: when set, so a faithful input is unchanged.
     wall_hertzian: bool = True  # Ig2_Wall_Sphere_ScGeom(hertzian=...)
     en: float | None = None  # Ip2_FrictMat_FrictMat_MindlinPhys(en=...) instead of betan
+    #: The periodic cell and its servo; the data file carries it only when set.
+    periodic: PeriodicPlan | None = None
 
 
 def _axis_of(normal) -> tuple[int, int] | None:
@@ -439,7 +464,36 @@ def _native(scenario: Scenario, law: str) -> dict[str, float | str]:
                              "not by bending or twisting moment")
         out["unbonded_contact"] = ("linear CohFrict k_n = cohfrict_kn, k_s = cohfrict_ks, "
                                    "friction, no viscous damping (not Hertz)")
+    if scenario.periodic is not None:
+        out.update(_periodic_native(scenario))
     return out
+
+
+def _periodic_native(scenario: Scenario) -> dict[str, float | str]:
+    """The periodic cell and its servo in YADE's terms (docs/engines.md#yade-periodic-cell)."""
+    out: dict[str, float | str] = {"periodic.O.periodic": "true",
+                                   "periodic.O.cell.setBox": "the lengths periodic.lengths_m"}
+    out.update(periodic_native(scenario.periodic))
+    out.update({
+        "periodic.O.cell.homoDeform": HOMO_DEFORM,
+        "periodic.O.cell.velGrad": "Matrix3.Identity * rate, set every step by the PyRunner "
+                                   "before NewtonIntegrator (deferred to that step's "
+                                   "integrator: the rate of p(n) moves step n to n + 1)",
+        "periodic.servo.stress": "p = -tr(utils.getStress())/3 (contact forces, branches "
+                                 "shifted by cellDist, over the cell's volume)",
+        "periodic.servo.law": "rate = clip(g (p - p*)/p*, -max, max): "
+                              "own_solver.periodic.servo_strain_rate (the bundle's copy)",
+        "periodic.velocities": "fluctuations: state.vel - rate (state.pos - dt state.vel)",
+    })
+    return out
+
+
+def _periodic_plan(scenario: Scenario) -> PeriodicPlan | None:
+    cell = scenario.periodic
+    if cell is None:
+        return None
+    return PeriodicPlan(_vec(cell.lengths_m), HOMO_DEFORM, float(cell.target_mean_stress_Pa),
+                        float(cell.servo_gain_1_s), float(cell.max_strain_rate_1_s))
 
 
 def _first_contact_stiffness(scenario: Scenario,
@@ -492,7 +546,7 @@ def plan(scenario: Scenario) -> YadePlan:
         betan=betan, betas=betan if scenario.contact.tangential_damping else 0.0,
         materials=tuple(materials), spheres=tuple(spheres), walls=tuple(walls),
         bonds=tuple((int(b.i), int(b.j)) for b in scenario.bonds),
-        loads=tuple(_load(ld) for ld in scenario.loads))
+        loads=tuple(_load(ld) for ld in scenario.loads), periodic=_periodic_plan(scenario))
     try:
         json.dumps(plan_data(result), allow_nan=False)
     except ValueError as exc:
@@ -609,15 +663,17 @@ def naive_plan(p: YadePlan) -> YadePlan:
 
 def plan_data(p: YadePlan) -> dict:
     """The driver's data file (SI): the plan without the scenario and the native report (and
-    without the naive fields of a faithful plan)."""
+    without the naive fields of a faithful plan, or the periodic cell of a plan without)."""
     skip = {"scenario", "native"} | ({"wall_hertzian", "en"} if p.en is None and p.wall_hertzian
-                                     else set())
+                                     else set()) | ({"periodic"} if p.periodic is None else set())
     fields = [f.name for f in dataclasses.fields(YadePlan) if f.name not in skip]
     data: dict = {"format": driver.FORMAT}
     for name in fields:
         value = getattr(p, name)
         if isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0]):
             value = [dataclasses.asdict(item) for item in value]
+        elif dataclasses.is_dataclass(value):
+            value = dataclasses.asdict(value)
         data[name] = value
     return data
 
@@ -654,6 +710,15 @@ def loads_source() -> str:
         encoding="utf-8")
 
 
+@functools.cache
+def servo_source() -> str:
+    """own_solver.periodic.servo_strain_rate, the one definition of the servo law, as a module
+    of its own: the driver imports it from this copy (it uses builtins only; a test runs the
+    copy against the original)."""
+    return ("# own_solver.periodic.servo_strain_rate, copied by the workbench's YADE adapter\n"
+            + inspect.getsource(servo_strain_rate))
+
+
 def _environment() -> jinja2.Environment:
     return template_environment("yade")
 
@@ -663,6 +728,8 @@ def render(p: YadePlan, engine_name: str = "yade") -> InputBundle:
         entry=SCRIPT, driver=DRIVER_FILE, driver_module=Path(DRIVER_FILE).stem, data=DATA_FILE)
     files = {SCRIPT: entry, DRIVER_FILE: driver_source(), driver.LOADS_FILE: loads_source(),
              DATA_FILE: data_text(plan_data(p))}
+    if p.periodic is not None:
+        files[driver.SERVO_FILE] = servo_source()
     files.update(scenario_file(p.scenario))
     return InputBundle(engine=engine_name, files=files, entry=SCRIPT)
 
@@ -684,6 +751,7 @@ class YadeEngine(Engine):
     #: sampling), 4e5 particle-steps/s in a settled bed
     speed = (2.5, 1.6e-4, 4e5)
     style = ("tab:orange", "-.")
+    periodic_cell = True
     models = {"bond_failure": ModelChoice(
         "force_only", "CohFrictPhys bonds (fragile) break on the normal and the shear force "
         "only: tension -F_n > normalAdhesion or shear |F_s| > shearAdhesion; the bending and "
@@ -720,7 +788,7 @@ class YadeEngine(Engine):
         return super().capabilities() + [
             "hertz-mindlin", "walls-hertzian", "walls-axis-aligned-only", "hooke-viscel",
             "bonds-cohfrict", "clamped-only", "local-damping", "loads", "fixed-spheres",
-            "contacts-table", "energy"]
+            "contacts-table", "energy", "periodic-cell"]
 
     # --- plan and render (pure) ------------------------------------------------------------
     def plan(self, scenario: Scenario) -> YadePlan:
@@ -776,7 +844,14 @@ class YadeEngine(Engine):
             raise ParseError(f"unreadable YADE output: {exc}", **evidence) from exc
         bonds["intact"] = bonds["intact"].astype(bool)
         energy = self._energy(particles, energy_raw, scenario)
-        return Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy)
+        cell = None
+        if scenario.periodic is not None:
+            try:
+                cell = pd.read_csv(workdir / driver.CELL_FILE)
+            except (OSError, ValueError, pd.errors.ParserError) as exc:
+                raise ParseError(f"unreadable YADE cell table: {exc}", **evidence) from exc
+        return Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy,
+                          cell=cell)
 
     @staticmethod
     def _energy(particles: pd.DataFrame, raw: pd.DataFrame, scenario: Scenario) -> pd.DataFrame:

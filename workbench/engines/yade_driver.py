@@ -21,9 +21,10 @@ What a run does (docs/engines.md#yade-script-conventions):
   (:meth:`Driver.step`) and ``NewtonIntegrator``; then the bonds (cohesive interactions created
   at the initial distance);
 * ``O.run(N + 1, True)``: the extra step supplies v(N+½) for the last row;
-* the tables (``particles.csv``, ``contacts.csv``, ``bonds.csv``, ``energy.csv``), the
-  parameters YADE computed for the first contact of each kind (``readback.json``), the timing
-  marks (``bench_timing.json``) and, last, ``wb_status.json``.
+* the tables (``particles.csv``, ``contacts.csv``, ``bonds.csv``, ``energy.csv``, and
+  ``cell.csv`` for a periodic cell), the parameters YADE computed for the first contact of each
+  kind (``readback.json``), the timing marks (``bench_timing.json``) and, last,
+  ``wb_status.json``.
 
 Sampling (docs/engines.md#yade-output-and-realignment): the PyRunner runs after the contact
 forces of step n and before the integrator, where pos = x(n), ``O.forces`` = the contact and
@@ -37,6 +38,17 @@ beside this file (:data:`LOADS_FILE`; it needs numpy, which YADE's Python has), 
 the very numbers own_solver computes. The driver adds the forces after the sample is taken and
 sums their work by the trapezoid rule
 (docs/engines.md#yade-local-damping-gravity-loads-and-fixed-spheres).
+
+A periodic cell (the data's ``periodic``, docs/engines.md#periodic-cell-and-stress-servo):
+``O.periodic = True``, ``O.cell.setBox(L)`` and ``homoDeform`` 2 (the spheres' velocities carry
+the affine field ``velGrad x``). The servo runs in the same hook, after the sample:
+p = −tr(``utils.getStress()``)/3 of the contact forces at x(n) in the cell of step n, the
+rate from own_solver's ``periodic.servo_strain_rate`` (the bundle's copy of that function,
+:data:`SERVO_FILE`), and ``O.cell.velGrad = Matrix3.Identity * rate``: YADE defers the
+assignment to this step's integrator, so the rate moves the spheres and the cell from step n to
+n + 1, as own_solver's servo does. The cell table holds O.cell.size and −diag(getStress()) of
+the same state as the sample's contacts. The particle rows hold the fluctuation velocities
+(:func:`fluctuation_velocity`).
 """
 
 from __future__ import annotations
@@ -60,12 +72,17 @@ PARTICLES_FILE = "particles.csv"
 CONTACTS_FILE = "contacts.csv"
 BONDS_FILE = "bonds.csv"
 ENERGY_FILE = "energy.csv"
+CELL_FILE = "cell.csv"
+#: the bundle's copy of own_solver.periodic.servo_strain_rate (the one definition of the servo)
+SERVO_FILE = "wb_servo.py"
 
 PARTICLE_COLUMNS = ("t_s", "id", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
                     "wx_rad_s", "wy_rad_s", "wz_rad_s", "fx_N", "fy_N", "fz_N")
 CONTACT_COLUMNS = ("t_s", "i", "j", "overlap_m", "fn_N", "ft_N", "fx_N", "fy_N", "fz_N")
 BOND_COLUMNS = ("t_s", "i", "j", "intact")
 ENERGY_COLUMNS = ("t_s", "elastic_J", "load_work_J")
+#: workbench.trajectory.CELL_COLUMNS (the driver cannot import the workbench; a test ties them)
+CELL_COLUMNS = ("t_s", "lx_m", "ly_m", "lz_m", "sxx_Pa", "syy_Pa", "szz_Pa")
 #: A ViscEl spring this close (relative, in |F_s|²) to its Coulomb cap is a sliding one: YADE
 #: rescaled it onto the cap, which leaves it there to a few roundings (viscel_shear_dashpot).
 SLIDING_TOLERANCE = 1e-12
@@ -123,6 +140,36 @@ def half_step_back_angular(angular_velocity, torque, inertia, dt, vector):
     """ω(−½) = ω(0) − dt/2 T/I (principal moments ``inertia``); ``vector`` builds a vector."""
     return angular_velocity - 0.5 * dt * vector(torque[0] / inertia[0], torque[1] / inertia[1],
                                                 torque[2] / inertia[2])
+
+
+def servo_function():
+    """``servo_strain_rate`` of the bundle's copy of own_solver.periodic's servo law
+    (:data:`SERVO_FILE`): ε̇ = clip(g (p − p*)/p*, −ε̇_max, ε̇_max)."""
+    import importlib
+
+    return importlib.import_module(SERVO_FILE[:-3]).servo_strain_rate
+
+
+def fluctuation_velocity(velocity, position, rate, dt):
+    """ṽ(n−½) = v(n−½) − ε̇ x(n−1), x(n−1) = x(n) − v(n−½) dt: the velocity YADE holds at the
+    hook of step n (position x(n)) less the affine field at the position it moved from.
+    ``rate`` is the strain rate of the step that just ended (velGrad = rate I). With homoDeform
+    2 the integrator keeps v = ṽ + velGrad x of the step's start position (it adds
+    Δ(velGrad) x when the gradient changes and velGrad v dt as a sphere moves), so this is the
+    fluctuation to rounding (measured on 2023.02a with a free sphere under a rate changed every
+    step: 1e-16 m/s); velGrad x(n) would be off by ε̇ dt v."""
+    return velocity - rate * (position - dt * velocity)
+
+
+def mean_stress(stress):
+    """p = −tr σ/3 of YADE's ``utils.getStress()`` (tension positive): compression positive."""
+    return -(stress[0, 0] + stress[1, 1] + stress[2, 2]) / 3.0
+
+
+def cell_row(t, size, stress):
+    """A cell row (CELL_COLUMNS): the cell's lengths and −diag(``utils.getStress()``), the
+    stress its servo acts on, compression positive."""
+    return (t, size[0], size[1], size[2], -stress[0, 0], -stress[1, 1], -stress[2, 2])
 
 
 def particle_row(t, sphere_id, position, velocity, angular_velocity, force):
@@ -293,6 +340,10 @@ class Driver:
         self.loads = []         # (body, direction, times, forces)
         self.magnitude = None   # own_solver.loads.piecewise_linear (the bundle's copy)
         self.rows, self.contact_rows, self.bond_rows, self.energy_rows = [], [], [], []
+        self.periodic = data.get("periodic")  # the cell and its servo, or None
+        self.servo = None       # own_solver.periodic.servo_strain_rate (the bundle's copy)
+        self.rate = 0.0         # the cell's strain rate over the step that just ended
+        self.cell_rows = []
         self.readback = {}
         self.pending = None     # index of the first row waiting for v(n+1/2)
         self.load_work = 0.0
@@ -303,11 +354,22 @@ class Driver:
     # --- set-up ---------------------------------------------------------------------------
     def build(self):
         self.O.dt = self.dt
+        if self.periodic is not None:
+            self.build_cell()
         self.build_materials()
         self.build_bodies()
         self.build_engines()
         self.build_bonds()
         self.build_loads()
+
+    def build_cell(self):
+        """The periodic cell [0, L) at rest; its spheres follow velGrad through their
+        velocities (homoDeform)."""
+        cell = self.periodic
+        self.O.periodic = True
+        self.O.cell.setBox(*cell["lengths_m"])
+        self.O.cell.homoDeform = cell["homoDeform"]
+        self.servo = servo_function()
 
     def build_materials(self):
         """One YADE material per entry (kind, keyword arguments in order); its key is its
@@ -345,7 +407,7 @@ class Driver:
             y["InsertionSortCollider"](self.bounding_functors()),
             y["InteractionLoop"](*self.interaction_functors()),
             # after the contact forces of step n (positions x(n)), before the integrator:
-            # sample and apply the loads of t(n)
+            # sample, apply the loads of t(n) and set the cell's rate for the step to n + 1
             y["PyRunner"](command="wb_step()", iterPeriod=1, initRun=True, updateGlobals=False,
                           label="wb_runner"),
             y["NewtonIntegrator"](damping=self.data["local_damping"], gravity=self.gravity,
@@ -419,22 +481,46 @@ class Driver:
         for bid, force, x_before in self.previous_loads:
             force_now = loads.get(bid, vector(0, 0, 0))
             self.load_work += load_work_step(force, force_now, O.bodies[bid].state.pos, x_before)
-        if s % self.every == 0 and s <= self.n_steps:
+        output = s % self.every == 0 and s <= self.n_steps
+        if output:
             self.pending = len(self.rows)
             finite = True
             for sid, bid in zip(self.ids, self.bids, strict=True):
                 st = O.bodies[bid].state
-                row = particle_row(t, sid, st.pos, st.vel, st.angVel, O.forces.f(bid))
+                row = particle_row(t, sid, st.pos, self.velocity(st), st.angVel,
+                                   O.forces.f(bid))
                 finite = finite and row_is_finite(row)
                 self.rows.append(row)
             self.sample_interactions(t)
             if not finite:
                 self.stopped = f"non-finite state at step {s}"
                 O.pause()
+        if self.periodic is not None:
+            self.servo_step(t, output)
         for bid, force in loads.items():
             O.forces.addF(bid, force, permanent=False)
         self.previous_loads = [(bid, force, vector(O.bodies[bid].state.pos))
                                for bid, force in loads.items()]
+
+    def servo_step(self, t, output):
+        """The cell row of an output step and the servo: p of the contact forces at x(n) in the
+        cell of step n (``utils.getStress()`` over the cell's volume), the rate the integrator
+        of this step then applies (YADE defers a velGrad assignment to it), so the step to
+        n + 1 deforms at the rate of p(n), as own_solver's servo."""
+        O, cell = self.O, self.periodic
+        stress = self.yade["utils"].getStress()
+        if output:
+            self.cell_rows.append(cell_row(t, O.cell.size, stress))
+        self.rate = self.servo(mean_stress(stress), cell["target_mean_stress_Pa"],
+                               cell["servo_gain_1_s"], cell["max_strain_rate_1_s"])
+        O.cell.velGrad = self.yade["Matrix3"].Identity * self.rate
+
+    def velocity(self, state):
+        """The velocity a row takes: YADE's, or its fluctuation in a periodic cell (v(n−½) at
+        the hook, :func:`fluctuation_velocity` with the rate of the step that led to it)."""
+        if self.periodic is None:
+            return state.vel
+        return fluctuation_velocity(state.vel, state.pos, self.rate, self.dt)
 
     def first_half_step(self, loads):
         O, vector = self.O, self.vector
@@ -450,7 +536,7 @@ class Driver:
     def complete_pending(self):
         for k, bid in enumerate(self.bids):
             st = self.O.bodies[bid].state
-            complete_row(self.rows[self.pending + k], st.vel, st.angVel)
+            complete_row(self.rows[self.pending + k], self.velocity(st), st.angVel)
         self.pending = None
 
     def sample_interactions(self, t):
@@ -500,6 +586,9 @@ class Driver:
                                    (ENERGY_FILE, ENERGY_COLUMNS, self.energy_rows)):
             with open(name, "w") as out:
                 out.write(csv_text(header, rows))
+        if self.periodic is not None:
+            with open(CELL_FILE, "w") as out:
+                out.write(csv_text(CELL_COLUMNS, self.cell_rows))
         with open(READBACK_FILE, "w") as out:
             json.dump(self.readback, out, indent=1, sort_keys=True)
         with open(TIMING_FILE, "w") as out:
