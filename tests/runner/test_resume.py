@@ -129,6 +129,10 @@ def _slow_config(fake, tmp_path, marker):
 
 
 SWEEP = "velocity_m_s=1.0,2.0,3.0,4.0,5.0,6.0"
+#: Ctrl-C must land while runs are still waiting: with ten, four or more are still unstarted
+#: when the signal is sent after the first two finished, even on a loaded machine where the
+#: poll sees the condition late (six were once all done by then).
+LONG_SWEEP = "velocity_m_s=" + ",".join(f"{v:.1f}" for v in range(1, 11))
 
 
 def test_ctrl_c_kills_the_engines_marks_running_runs_interrupted_and_the_rerun_resumes(
@@ -136,7 +140,7 @@ def test_ctrl_c_kills_the_engines_marks_running_runs_interrupted_and_the_rerun_r
     marker = f"ctrlc-{os.getpid()}-{time.time()}"
     cfg = _slow_config(fake, tmp_path, marker)
     out = tmp_path / "out"
-    args = ["--config", str(cfg), "run", *CASE, "--sweep", SWEEP, "--engine", "lammps",
+    args = ["--config", str(cfg), "run", *CASE, "--sweep", LONG_SWEEP, "--engine", "lammps",
             "--jobs", "2", "--out", str(out)]
     proc = _start(*args)
     assert _wait_for(lambda: sum(r["done"] for r in _records(out).values()) >= 2
@@ -155,14 +159,14 @@ def test_ctrl_c_kills_the_engines_marks_running_runs_interrupted_and_the_rerun_r
     assert all(r["done"] is False for r in records.values() if r["status"] == "interrupted")
     finished = {k for k, r in records.items() if r["done"]}
     assert all(records[k]["status"] == "ok" for k in finished) and len(finished) >= 2
-    assert len(records) < 6, "runs not yet started were not started"
+    assert len(records) < 10, "runs not yet started were not started"
     partial = json.loads((out / "summary.json").read_text())
     assert {r["status"] for r in partial["runs"]} <= {"ok", "interrupted"}
 
     rerun = _workbench(*args)
     assert rerun.returncode == 0, rerun.stdout + rerun.stderr
     after = _records(out)
-    assert len(after) == 6 and all(r["done"] and r["status"] == "ok" for r in after.values())
+    assert len(after) == 10 and all(r["done"] and r["status"] == "ok" for r in after.values())
     assert rerun.stdout.count("(reused)") == len(finished)
     assert all(after[k]["written"] == records[k]["written"] for k in finished)
 

@@ -185,7 +185,8 @@ class OwnEngine(Engine):
         "τ = |F_s|/A + |M_t| R̄/J ≥ τ_c (Potyondy & Cundall 2004)")}
 
     def estimated_run_s(self, scenario: Scenario) -> float:
-        """Measured here: start-up about 1.5 s; the compiled loop (everything but liquid
+        """Measured here: start-up about 0.25 s (``workbench bench`` startup_s, a small
+        scenario, the kernels' cache warm); the compiled loop (everything but liquid
         bridges) about 2 µs a step plus 0.4 µs a bond plus 3e6 particle-steps/s (a 10-sphere
         cantilever: 5.7 µs a step), the numpy reference about 0.4 ms a step plus 3e6
         particle-steps/s; a periodic cell (stepped in Python, its contact forces compiled)
@@ -194,7 +195,7 @@ class OwnEngine(Engine):
         per_step = 2e-6 + 4e-7 * len(scenario.bonds) if compiled else 4e-4
         if scenario.periodic is not None:
             per_step = 1.2e-3
-        return 1.5 + scenario.n_steps * (per_step + len(scenario.spheres) / 3e6)
+        return 0.25 + scenario.n_steps * (per_step + len(scenario.spheres) / 3e6)
 
     def executable(self) -> str:
         """The Python that runs ``-m own_solver``: the configured one, else this interpreter."""
