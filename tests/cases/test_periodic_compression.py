@@ -1,7 +1,8 @@
 """The ``periodic_compression`` case: its scenario contract (the periodic cell, its canonical
-form, the engines that do not render it), the random gas, bad input, its observables on a
-hand-made periodic lattice whose stress is known, its references and checks, and a real run on
-own (the servo reaches the target within 1 % and the Love–Weber stress equals the cell's)."""
+form, every engine rendering it and an adapter that does not opt in refused), the random gas,
+bad input, its observables on a hand-made periodic lattice whose stress is known, its
+references and checks, and a real run on own (the servo reaches the target within 1 % and the
+Love–Weber stress equals the cell's)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from workbench.cases.periodic_compression import (
     mean_contact_force,
     random_gas,
 )
-from workbench.engines import get_engine
+from workbench.engines import ENGINE_NAMES, get_engine
 from workbench.errors import InputError
 from workbench.scenario import PeriodicCell, Scenario, Sphere
 from workbench.trajectory import Trajectory
@@ -54,9 +55,15 @@ def test_the_periodic_cell_survives_the_canonical_form_and_others_keep_theirs():
     assert "periodic" not in json.loads(other.canonical_json())
 
 
-@pytest.mark.parametrize("engine", ["liggghts"])
-def test_engines_that_do_not_render_a_cell_say_so(engine):
-    support = get_engine(engine).supports(CASE.build({"n_particles": 40}))
+@pytest.mark.parametrize("engine", ENGINE_NAMES)
+def test_every_engine_renders_the_cell_and_an_adapter_that_does_not_says_so(engine):
+    # all four adapters render the cell; one that did not opt in (periodic_cell) is refused
+    # with the reason before it plans anything
+    sc = CASE.build({"n_particles": 40})
+    adapter = get_engine(engine)
+    assert adapter.supports(sc).ok, adapter.supports(sc).reason
+    opted_out = type("NoCell", (type(adapter),), {"periodic_cell": False})(adapter.profile)
+    support = opted_out.supports(sc)
     assert not support.ok and "periodic cell" in support.reason
 
 

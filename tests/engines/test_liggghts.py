@@ -1,8 +1,9 @@
 """LIGGGHTS-PUBLIC 3.8 adapter: what is specific to this engine.
 
 Pure tests: the plan (support decisions, native parameters: the wall type of a rigid or finite
-wall, the damping handed over per law, Hooke's per-type-pair damping), rendering and its golden
-inputs, version detection, error markers, parsing. Real-engine tests: what the conformance suite
+wall, the damping handed over per law, Hooke's per-type-pair damping, the periodic box),
+rendering and its golden inputs, version detection, error markers, parsing (the cell table, a
+pair across a face of the periodic box). Real-engine tests: what the conformance suite
 (tests/test_conformance.py) does not check — the wall type LIGGGHTS mixes for a finite wall, the
 closer tolerances docs/engines.md quotes for an elastic impact on a rigid wall (t_c within 1e-4,
 rebound 1.0000), equal and opposite pair forces, the contacts table's force vectors (they sum
@@ -10,7 +11,9 @@ to each sphere's contact force: a poured bed, oblique impacts), the Hooke dampin
 gravity (down to an overdamped clamped contact, which LIGGGHTS can express), the clamped
 restitution 0.4333 of
 docs/engines.md#clamped-restitution-check, contact-only forces (a resting sphere reports m g, a
-load is not in the force), fixed spheres, the output's step 0 and last step, and the error paths.
+load is not in the force), fixed spheres, the output's step 0 and last step, the error paths,
+and the periodic box (the servo's law and timing on a lattice whose stress is a Hertz force of
+the box's side, and the periodic_compression acceptance at 32 spheres).
 Each physics reference is the cases' own (``Case.theory`` and ``Case.tolerance_for``, or
 workbench/cases/theory.py). The physics of the default suite on this engine — Hertz impacts,
 restitution in the three damping arms, the incline, a time step above the critical one — and its
@@ -23,6 +26,7 @@ Regenerate the golden inputs with ``WORKBENCH_REGEN_GOLDEN=1``.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import re
 from pathlib import Path
@@ -42,13 +46,18 @@ from case_runs import (
 )
 from golden_compare import check_golden
 
+from comparisons import homogenisation as hg
 from comparisons.checks import Reference, Tolerance
+from own_solver.normal import hertz_force
+from own_solver.periodic import servo_strain_rate
 from workbench import damping
 from workbench.cases import get_case
 from workbench.cases import theory as th
 from workbench.engines import get_engine
 from workbench.engines.base import Unsupported
+from workbench.engines.cell_table import read_cell_table
 from workbench.engines.liggghts import (
+    CELL_FILE,
     CONTACTS_FILE,
     DUMP_FILE,
     FINAL_DUMP_FILE,
@@ -71,10 +80,12 @@ from workbench.scenario import (
     ContactLaw,
     Load,
     Material,
+    PeriodicCell,
     Scenario,
     Sphere,
     Wall,
 )
+from workbench.trajectory import CELL_COLUMNS
 
 GOLDEN = Path(__file__).parent / "golden" / "liggghts"
 
@@ -107,6 +118,38 @@ def pair():
                                             velocity_m_s=(-0.5, 0.0, 0.0))),
                     materials=materials(), contact=ContactLaw(), dt_s=DT_S,
                     duration_s=DURATION_S)
+
+
+#: The periodic lattice's servo: p* = 1.25 p_0, so the box is squeezed at the largest rate
+#: for its first steps and in proportion to the error for the rest.
+LATTICE_TARGET, LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S = 1.25, 50.0, 6.0
+LATTICE_DT_S, LATTICE_STEPS = 1e-7, 200
+
+
+def lattice_stress(length_m, n=3):
+    """The mean stress of a simple cubic lattice of n³ spheres in a periodic box of side L,
+    each touching its six neighbours at the spacing a = L/n: f(2R − a)/a² with the Hertz force
+    of the Y* LIGGGHTS mixes for two spheres of one type (Love–Weber: 3 n³ contacts of branch
+    a over V = L³)."""
+    a = length_m / n
+    y_star = th.contact_moduli(E, NU, E, NU)[0]
+    return float(hertz_force(y_star, R / 2, 2 * R - a)) / a ** 2
+
+
+def periodic_lattice(n=3, overlap=1e-3 * R):
+    """n³ spheres at rest on a simple cubic lattice of spacing 2R − overlap filling a periodic
+    box, every pair of neighbours (those across the faces included) in contact; the servo's
+    target LATTICE_TARGET times the lattice's stress, output every step. By symmetry no sphere
+    moves but with the box, so every number is a Hertz force of the box's side."""
+    a = 2 * R - overlap
+    spheres = tuple(Sphere(k + 1, tuple((c + 0.5) * a for c in cell), R, RHO, "sphere")
+                    for k, cell in enumerate(itertools.product(range(n), repeat=3)))
+    cell = PeriodicCell((n * a,) * 3, LATTICE_TARGET * lattice_stress(n * a, n),
+                        LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S)
+    return Scenario(name="periodic_lattice", materials=(Material("sphere", E, NU),),
+                    spheres=spheres, contact=ContactLaw(restitution=0.5, friction=0.3),
+                    dt_s=LATTICE_DT_S, duration_s=LATTICE_STEPS * LATTICE_DT_S,
+                    output_every=1, periodic=cell)
 
 
 @pytest.fixture(scope="module")
@@ -241,6 +284,7 @@ GOLDEN_CASES = {
                Wall(-2, (0.02, 0.0, 0.0), (-1.0, 0.0, 0.0), "steel"),
                Wall(-3, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel")),
         gravity_m_s2=(0.0, 0.0, -9.81)),
+    "periodic_lattice": periodic_lattice,
 }
 
 
@@ -348,6 +392,83 @@ def test_hooke_with_too_many_mass_classes_is_unsupported(engine):
     assert not support and "atom types" in support.reason
     hertz = dataclasses.replace(sc, contact=ContactLaw(restitution=0.5))
     assert engine.supports(hertz)  # Hertz needs one type per material only
+
+
+# --- pure: the periodic cell ----------------------------------------------------------------
+def test_a_periodic_cell_is_a_periodic_box_deformed_by_the_servo_and_reported(engine):
+    """docs/engines.md#liggghts-periodic-box: the box is the cell, the servo's pressure, rate
+    and deformation are defined in that order (fix ave/time before fix deform: fixes run
+    end_of_step in the order defined), the cell table's row at step 0 is printed after a
+    ``run 0``; the native parameters; a scenario without a cell keeps its shrink-wrapped box
+    (its golden inputs are unchanged) and carries none of it."""
+    sc = periodic_lattice()
+    cell = sc.periodic
+    assert engine.supports(sc) and "periodic-cell" in engine.capabilities()
+    assert engine.plan(sc).box_m == tuple((0.0, length) for length in cell.lengths_m)
+    native = engine.native_parameters(sc)
+    assert native["periodic.boundary"] == "p p p"
+    assert [native[f"periodic.lengths_m[{a}]"] for a in "xyz"] == list(cell.lengths_m)
+    assert (native["periodic.servo.target_mean_stress_Pa"], native["periodic.servo.gain_1_s"],
+            native["periodic.servo.max_strain_rate_1_s"]) == (
+        cell.target_mean_stress_Pa, cell.servo_gain_1_s, cell.max_strain_rate_1_s)
+    assert "virial" in native["periodic.servo.pressure"]
+    text = engine.render(sc).files["in.liggghts"]
+    lines = [" ".join(x.split()) for x in text.splitlines()]
+    assert "boundary p p p" in lines and "communicate single vel yes" in lines
+    order = ["compute servo_pressure all pressure servo_temp virial",
+             "fix servo_pressure all ave/time 1 1 1 c_servo_pressure c_servo_pressure[1] "
+             "c_servo_pressure[2] c_servo_pressure[3]",
+             "fix deform all deform 1 x variable v_dx v_vx y variable v_dy v_vy z variable "
+             "v_dz v_vz remap x units box", "run 0", f"run {sc.n_steps}"]
+    assert [lines.index(x) for x in order] == sorted(lines.index(x) for x in order)
+    assert lines.index("run 0") < next(k for k, x in enumerate(lines)
+                                       if x.startswith("fix cell all print 1 "))
+    plain = engine.render(wall_impact()).files["in.liggghts"]
+    assert "boundary m m m" in [" ".join(x.split()) for x in plain.splitlines()]
+    assert "deform" not in plain and "run 0" not in plain and CELL_FILE not in plain
+    assert not any(k.startswith("periodic.") for k in engine.native_parameters(wall_impact()))
+    # LIGGGHTS has no local damping: the case with global_damping is unsupported, and says why
+    damped = get_case("periodic_compression").build({"n_particles": 40, "global_damping": 0.3})
+    support = engine.supports(damped)
+    assert not support and "no Cundall local" in support.reason
+
+
+def test_the_cell_table_is_read_from_its_print_rows_and_its_absence_is_a_parse_error(tmp_path):
+    with pytest.raises(ParseError, match=CELL_FILE):
+        read_cell_table(tmp_path / CELL_FILE, 1e-6, {})
+    (tmp_path / CELL_FILE).write_text("0 0.024 0.024 0.024 1.5 2.5 3.5\n"
+                                      "7 0.023 0.0231 0.0232 4 5 6\n")
+    cell = read_cell_table(tmp_path / CELL_FILE, 1e-6, {})
+    assert tuple(cell.columns) == CELL_COLUMNS
+    assert cell["t_s"].tolist() == [0.0, 7e-6]
+    assert cell.iloc[1][["ly_m", "sxx_Pa", "szz_Pa"]].tolist() == [0.0231, 4.0, 6.0]
+    (tmp_path / CELL_FILE).write_text("0 0.024 0.024\n")
+    with pytest.raises(ParseError, match="7 columns"):
+        read_cell_table(tmp_path / CELL_FILE, 1e-6, {})
+
+
+def test_a_pair_across_a_face_of_the_periodic_box_gets_its_minimum_image_branch(engine,
+                                                                                tmp_path):
+    # sphere 1 near x = 0 touches sphere 2 near x = L through the face: its normal points to
+    # +x (away from 2's image at x - L), not to -x (away from 2 in the box), so the force on 1
+    # along +x is a repulsive normal force
+    sc = periodic_lattice()
+    length, delta, f_n = sc.periodic.lengths_m[0], 1e-6, 3.0
+    (tmp_path / CONTACTS_FILE).write_text(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n"
+        "0 1\nITEM: ENTRIES c_pair_contacts[1] c_pair_contacts[2] c_pair_contacts[4] "
+        "c_pair_contacts[5] c_pair_contacts[6] c_pair_contacts[7]\n"
+        f"2 1 {-f_n} 0.0 0.0 {delta!r}\n")
+    table = pd.DataFrame({"step": [0, 0], "id": [1, 2],
+                          "x": [R - delta / 2, length - R + delta / 2], "y": [R, R],
+                          "z": [R, R]})
+    cell = pd.DataFrame({"t_s": [0.0], "lx_m": [length], "ly_m": [length], "lz_m": [length]})
+    row = pair_contacts(tmp_path, table, engine.plan(sc), {}, cell).iloc[0]
+    assert (row["i"], row["j"]) == (1, 2)
+    assert (row["fx_N"], row["fy_N"], row["fz_N"]) == (f_n, 0.0, 0.0)
+    assert row["fn_N"] == pytest.approx(f_n, rel=1e-12) and row["ft_N"] < 1e-12 * f_n
+    with pytest.raises(ParseError, match="no row at step 0"):
+        pair_contacts(tmp_path, table, engine.plan(sc), {}, cell.assign(t_s=[1.0]))
 
 
 def test_version_is_parsed_from_the_help_banner(engine, tmp_path):
@@ -632,6 +753,71 @@ def test_output_has_step_zero_and_the_last_step_at_consistent_times(real_engine,
     # the log's loop time, for workbench bench
     seconds, how = real_engine.stepping_time(tmp_path / "output_steps")
     assert seconds is not None and seconds > 0.0 and LOG_FILE in how
+
+
+@pytest.mark.engine
+def test_the_servo_deforms_the_box_by_the_law_from_the_pressure_of_the_steps_forces(
+        real_engine, tmp_path):
+    """The periodic lattice, output every step: a cell-table row holds the box after that
+    step's deformation and the pressure of that step's forces, which were computed in the box
+    of the row before. So the pressure is the lattice's Hertz stress of the previous row's box
+    (pair gran tallies the virial compute pressure reads), and each length grew by
+    clip(g (p − p*)/p*, ±ε̇_max) dt of the row's own pressure, through the clipped start and
+    the proportional approach (own_solver.periodic.servo_strain_rate, the law's one home). At
+    t = 0 (nothing deformed yet) the Love–Weber stress of the contacts table, every pair across
+    a face in it once with its image's branch, is the box's stress."""
+    sc = periodic_lattice()
+    servo = sc.periodic
+    traj = run(real_engine, sc, tmp_path, "periodic_lattice")
+    cell = traj.cell.sort_values("t_s")
+    assert len(cell) == LATTICE_STEPS + 1 and (np.diff(cell["t_s"]) > 0).all()
+    length = cell["lx_m"].to_numpy()
+    assert (cell["ly_m"].to_numpy() == length).all() and (cell["lz_m"].to_numpy() == length).all()
+    assert length[0] == servo.lengths_m[0]
+    pressure = cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].mean(axis=1).to_numpy()
+    box_of_forces = np.concatenate([length[:1], length[:-1]])
+    np.testing.assert_allclose(pressure, [lattice_stress(x) for x in box_of_forces], rtol=1e-9)
+    raw = servo.servo_gain_1_s * (pressure - servo.target_mean_stress_Pa) / \
+        servo.target_mean_stress_Pa
+    rate = np.array([servo_strain_rate(p, servo.target_mean_stress_Pa, servo.servo_gain_1_s,
+                                       servo.max_strain_rate_1_s) for p in pressure])
+    assert (np.abs(raw) > servo.max_strain_rate_1_s).sum() > 10  # clipped
+    assert (np.abs(raw) < servo.max_strain_rate_1_s).sum() > 100  # proportional
+    np.testing.assert_allclose(length[1:] / length[:-1] - 1.0, rate[1:] * sc.dt_s, rtol=1e-6)
+    first = traj.particles[traj.particles["t_s"] == 0.0]
+    contacts = traj.contacts[traj.contacts["t_s"] == 0.0]
+    assert len(contacts) == 3 * len(sc.spheres)
+    stress = hg.love_weber(hg.contact_set(first, contacts, cell_m=(length[0],) * 3),
+                           length[0] ** 3)
+    assert stress.mean_Pa == pytest.approx(pressure[0], rel=1e-9)
+    # remap x: the velocities are the fluctuations about the box's affine field, here none
+    assert np.abs(traj.particles[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()).max() < 1e-9
+
+
+@pytest.mark.engine
+def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_box_stress(
+        real_engine, tmp_path):
+    """The case's acceptance on LIGGGHTS at 32 spheres (own's set-up in
+    tests/cases/test_periodic_compression.py): the servo holds the box within 1 % of the target
+    by both stresses, the Love–Weber stress of the contacts table equals LIGGGHTS's box stress
+    within 0.1 % (the contacts table's forces are recomputed at the output step, after that
+    step's deformation), every theory check passes, and the cell table has a row at every
+    output time from t = 0, where the gas is at rest in its initial cell."""
+    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
+                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
+    r = run_case(real_engine, tmp_path, "periodic_compression", overrides, "periodic-32")
+    target = r.params["target_mean_stress_Pa"]
+    assert abs(r.observed["mean_stress_Pa"] / target - 1) < 0.01
+    assert abs(r.observed["boundary_stress_Pa"] / target - 1) < 0.01
+    rows = r.case.checks(r.params, r.observed, real_engine.name)
+    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
+    assert identity.verdict == "pass" and identity.rel_error < 1e-3
+    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
+    assert 0.5 < r.observed["packing_fraction"] < 0.66
+    cell = r.traj.cell
+    assert list(cell["t_s"]) == sorted(r.traj.particles["t_s"].unique())
+    assert tuple(cell[["lx_m", "ly_m", "lz_m"]].iloc[0]) == r.scenario.periodic.lengths_m
+    assert (cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].iloc[0] == 0.0).all()
 
 
 @pytest.mark.engine

@@ -69,7 +69,13 @@ statement above holds for those two and is conservative for the first. Measured 
 deviation 0.0178 (0.017-0.066, mean 0.041); the mean stress ended at 9999.9-10000.5 Pa, the
 Love–Weber stress equal to the boundary's to 2e-8-5e-7 (its contacts table is recomputed after
 the step's deformation, docs/engines.md#lammps-periodic-box); every cross-engine check against
-own passed on all eight seeds.
+own passed on all eight seeds. Measured on LIGGGHTS-PUBLIC 3.8.0 at the defaults, seeds 1-8: σ
+of the packing fraction 1.06 % (0.576-0.593), of the coordination number 1.64 % (5.02-5.29),
+the fabric anisotropy's standard deviation 0.0100 (0.026-0.051, mean 0.036); the mean stress
+ended at 9999.87-10000.07 Pa, the Love–Weber stress equal to the boundary's to 2e-9-1e-7 (its
+contacts table is recomputed after the step's deformation, as LAMMPS's,
+docs/engines.md#liggghts-periodic-box); every cross-engine check against own passed on all
+eight seeds.
 """
 
 from __future__ import annotations

@@ -93,7 +93,6 @@ from ..equivalents import (
 from ..errors import InputError, ParseError, UnstableRun
 from ..scenario import Material, Scenario
 from ..trajectory import (
-    CELL_COLUMNS,
     CONTACT_COLUMNS,
     CONTACT_FORCE_COLUMNS,
     Trajectory,
@@ -112,6 +111,7 @@ from .base import (
     periodic_native,
     scenario_file,
 )
+from .cell_table import FIX_DEFORM_SERVO, lengths_by_step, read_cell_table
 from .logs import stepping_time_from_log
 from .process import STDERR_FILE, STDOUT_FILE, RunRecord, output_tail, probe
 from .templates import template_environment
@@ -144,12 +144,10 @@ FEATURES = ("hertz", "hooke", "restitution", "tension_at_separation", "friction"
 #: its doc page lists tau_bc before tau_tc).
 BOND_COEFFICIENTS = ("k_r", "k_s", "k_t", "k_b", "f_rc", "f_sc", "tau_tc", "tau_bc")
 BOND_CRITERION = "f_r/f_rc + |f_s|/f_sc + |tau_b|/tau_bc + |tau_t|/tau_tc >= 1"
-#: How the periodic servo measures and deforms (native parameters, docs/engines.md)
+#: How the periodic servo measures (deforms: cell_table.FIX_DEFORM_SERVO; docs/engines.md)
 PERIODIC_PRESSURE = ("compute pressure NULL virial (the pair virial of the step's forces over "
                      "the box they were computed in; no kinetic part), stored by fix ave/time "
                      "1 1 1 at the end of every step")
-PERIODIC_DEFORM = ("fix deform 1 x/y/z variable remap x: at the end of every step each length "
-                   "becomes L (1 + rate dt), rate = clip(g (p - p*)/p*, +-rate_max)")
 
 
 def num(value: float) -> str:
@@ -548,7 +546,7 @@ def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, i
         out["periodic.boundary"] = "p p p"
         out.update(periodic_native(scenario.periodic))
         out.update({"periodic.servo.pressure": PERIODIC_PRESSURE,
-                    "periodic.servo.deform": PERIODIC_DEFORM})
+                    "periodic.servo.deform": FIX_DEFORM_SERVO})
     return out
 
 
@@ -898,19 +896,7 @@ class LammpsEngine(Engine):
         after the step's deformation, Pxx Pyy Pzz of the servo's pressure); None otherwise."""
         if scenario.periodic is None:
             return None
-        path = workdir / CELL_FILE
-        if not path.exists():
-            raise ParseError(f"{CELL_FILE} missing (the periodic cell's table)", **evidence)
-        try:
-            rows = np.array([line.split() for line in path.read_text().splitlines()
-                             if line.strip() and not line.startswith("#")], dtype=float)
-        except ValueError as exc:
-            raise ParseError(f"{CELL_FILE} is unreadable: {exc}", **evidence) from exc
-        if rows.ndim != 2 or rows.shape[0] == 0 or rows.shape[1] != len(CELL_COLUMNS):
-            raise ParseError(f"{CELL_FILE} holds no rows of {len(CELL_COLUMNS)} columns "
-                             "(step, lx, ly, lz, pxx, pyy, pzz)", **evidence)
-        return pd.DataFrame({"t_s": np.rint(rows[:, 0]) * scenario.dt_s,
-                             **{name: rows[:, k] for k, name in enumerate(CELL_COLUMNS[1:], 1)}})
+        return read_cell_table(workdir / CELL_FILE, scenario.dt_s, evidence)
 
     def _read_bonds(self, workdir, scenario, table, evidence) -> pd.DataFrame | None:
         if not scenario.bonds:
@@ -949,9 +935,7 @@ class LammpsEngine(Engine):
         rows = []
         radius = {s.id: s.radius_m for s in scenario.spheres}
         dt = scenario.dt_s
-        cell_at = None if cell is None else {
-            round(t / dt): (lx, ly, lz) for t, lx, ly, lz in
-            cell[["t_s", "lx_m", "ly_m", "lz_m"]].itertuples(index=False)}
+        cell_at = None if cell is None else lengths_by_step(cell, dt)
         walls = self.plan(scenario).walls
         positions = {}
         for step, col in table:

@@ -5,9 +5,10 @@ puts every number LIGGGHTS is given into a :class:`LiggghtsPlan`, ``render_plan`
 
 * ``units si`` + ``hard_particles yes`` (LIGGGHTS refuses E > 1e9 Pa without it), ``atom_style
   granular``, ``atom_modify map array``, ``communicate single vel yes``, ``newton off``,
-  ``neigh_modify delay 0``, ``boundary m m m`` (shrink-wrapped: no sphere is ever outside the box,
-  so a blow-up shows as energy growth or non-finite numbers, never as silently lost atoms; lost
-  atoms are an error anyway, ``thermo_modify lost error``). Spheres come from a data file (ids,
+  ``neigh_modify delay 0``, ``boundary m m m`` (``p p p`` for a periodic cell, below;
+  shrink-wrapped: no sphere is ever outside the box, so a blow-up shows as energy growth or
+  non-finite numbers, never as silently lost atoms; lost atoms are an error anyway,
+  ``thermo_modify lost error``). Spheres come from a data file (ids,
   types, diameters, densities, positions, velocities and angular velocities), so the input scales
   to thousands of spheres (docs/engines.md#liggghts-input-conventions).
 * Materials per atom type with ``fix property/global``. Hertz: one type per sphere material plus
@@ -50,6 +51,12 @@ puts every number LIGGGHTS is given into a :class:`LiggghtsPlan`, ``render_plan`
   from ``store_force yes`` on every wall fix, the force the wall exerted on each atom in the
   step, in the particle dump. The table holds the force vector on sphere i by body j
   (docs/engines.md#per-contact-forces).
+* Periodic cell (docs/engines.md#liggghts-periodic-box): ``boundary p p p`` on the box [0, L);
+  at the end of every step ``fix ave/time`` stores ``compute pressure <temp> virial`` (the pair
+  virial of the step's forces), an equal-style variable clips g (p − p*)/p* (by comparisons:
+  LIGGGHTS' variables have no ternary), and ``fix deform ... variable ... remap x`` makes each
+  length L (1 + rate dt); ``fix print`` writes the cell table at the dump steps, ``run 0`` and
+  ``print`` its row at step 0. The centres' branch across a face is their minimum image.
 
 Unsupported (``plan`` raises :class:`~workbench.engines.base.Unsupported` with the reason): bonds,
 local damping, capillary bridges, non-axis-aligned walls, spheres behind a wall, materials
@@ -79,6 +86,7 @@ from own_solver.damping import zeta_from_restitution
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli, effective_radius, sphere_mass
 from own_solver.normal import hertz_force
+from own_solver.periodic import minimum_image
 from own_solver.tangential import TangentialRule
 
 from .. import damping
@@ -97,10 +105,19 @@ from ..equivalents import (
     restitution_rule,
 )
 from ..errors import EngineRunError, ParseError, UnstableRun
-from ..scenario import Scenario
+from ..scenario import PeriodicCell, Scenario
 from ..trajectory import CONTACT_FORCE_COLUMNS, Trajectory, mechanical_energy
 from . import naive
-from .base import Engine, InputBundle, Plan, Unsupported, engine_tangential_history, scenario_file
+from .base import (
+    Engine,
+    InputBundle,
+    Plan,
+    Unsupported,
+    engine_tangential_history,
+    periodic_native,
+    scenario_file,
+)
+from .cell_table import FIX_DEFORM_SERVO, lengths_by_step, read_cell_table
 from .logs import stepping_time_from_log
 from .process import RunRecord, output_tail, probe
 from .templates import template_environment
@@ -112,6 +129,11 @@ FINAL_DUMP_FILE = "final.dump"
 CONTACTS_FILE = "contacts.dump"
 FINAL_CONTACTS_FILE = "final_contacts.dump"
 LOG_FILE = "log.liggghts"
+CELL_FILE = "cell.txt"
+#: A row of the cell table as LIGGGHTS prints it (``read_cell_table``'s columns): immediate
+#: variables, which LIGGGHTS writes with 20 significant digits (exact doubles).
+CELL_ROW = ("$(step) $(lx) $(ly) $(lz) $(f_servo_pressure[2]) $(f_servo_pressure[3]) "
+            "$(f_servo_pressure[4])")
 
 #: E_w / max(E_sphere) for a rigid wall: (1 - nu_w^2)/E_w is then < 2e-18 of (1 - nu^2)/E, far
 #: below half an ulp (1.1e-16), so LIGGGHTS' mixed Y* and G* are exactly the rigid-wall values.
@@ -129,6 +151,11 @@ UNSTABLE_RE = re.compile(r"Lost atoms|unstable|Non-numeric|Out of range atoms|"
 AXES = ("x", "y", "z")
 DUMP_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
                 "f_contact_force[1]", "f_contact_force[2]", "f_contact_force[3]")
+#: How the periodic servo measures (deforms: cell_table.FIX_DEFORM_SERVO) (native parameters,
+#: docs/engines.md#liggghts-periodic-box).
+PERIODIC_PRESSURE = ("compute pressure <temp> virial (the pair virial pair gran tallies for the "
+                     "step's forces over the box they were computed in; no kinetic part), "
+                     "stored by fix ave/time 1 1 1 at the end of every step")
 #: ``compute pair_contacts all pair/gran/local id force delta`` as dumped: the two atom ids (a, b)
 #: (column 3, the periodic flag, is left out), the contact force on atom a, the overlap.
 CONTACT_DUMP_COLUMNS = ("c_pair_contacts[1]", "c_pair_contacts[2]", "c_pair_contacts[4]",
@@ -228,10 +255,16 @@ class LiggghtsPlan(Plan):
     n_steps: int
     output_every: int
     thermo_every: int
+    #: the periodic cell and its servo (``boundary p p p`` on the box [0, L)), None otherwise
+    periodic: PeriodicCell | None = None
 
     @property
     def hertz(self) -> bool:
         return self.model == "hertz"
+
+    @property
+    def boundary(self) -> str:
+        return "m m m" if self.periodic is None else "p p p"
 
     @property
     def final_dump(self) -> bool:
@@ -410,7 +443,10 @@ def _gravity(scenario: Scenario) -> tuple[float, Vector] | None:
 
 
 def _box(scenario: Scenario) -> tuple[tuple[float, float], ...]:
-    """The spheres' bounding box grown by a largest diameter (boundary m m m shrink-wraps)."""
+    """The spheres' bounding box grown by a largest diameter (boundary m m m shrink-wraps);
+    a periodic cell's box is the cell, [0, L) on each axis."""
+    if scenario.periodic is not None:
+        return tuple((0.0, float(length)) for length in scenario.periodic.lengths_m)
     pos = np.array([s.position_m for s in scenario.spheres], dtype=float)
     margin = 2.0 * max(s.radius_m for s in scenario.spheres)
     return tuple((float(pos[:, k].min() - margin), float(pos[:, k].max() + margin))
@@ -473,6 +509,11 @@ def _native(p: LiggghtsPlan) -> dict[str, float | str]:
             out["gamman_sphere_wall"] = p.gamman[i][w]
             out["gammat_sphere_wall"] = p.gammat[i][w]
             out["cn_sphere_wall"] = p.gamman[i][w] * s0.mass_kg
+    if p.periodic is not None:
+        out["periodic.boundary"] = p.boundary
+        out.update(periodic_native(p.periodic))
+        out.update({"periodic.servo.pressure": PERIODIC_PRESSURE,
+                    "periodic.servo.deform": FIX_DEFORM_SERVO})
     return out
 
 
@@ -639,7 +680,19 @@ def _context(p: LiggghtsPlan) -> dict[str, object]:
         "contact_format": " ".join(["%.17g"] * len(CONTACT_DUMP_COLUMNS)),
         "spheres": spheres,
         "box": [[num(lo), num(hi)] for lo, hi in p.box_m],
+        "boundary": p.boundary,
+        "periodic": None if p.periodic is None else _periodic_context(p.periodic),
+        "cell_file": CELL_FILE,
+        "cell_row": CELL_ROW,
     }
+
+
+def _periodic_context(cell: PeriodicCell) -> dict[str, object]:
+    """The numbers of the servo block of ``in.liggghts.j2``: the initial lengths (fix deform's
+    variable style takes the change from them), the target, the gain and the largest rate."""
+    return {"lengths": [num(x) for x in cell.lengths_m],
+            "target": num(cell.target_mean_stress_Pa), "gain": num(cell.servo_gain_1_s),
+            "max_rate": num(cell.max_strain_rate_1_s)}
 
 
 @functools.lru_cache(maxsize=8)
@@ -676,6 +729,7 @@ class LiggghtsEngine(Engine):
     speed = (0.5, 1.9e-5, 3e6)
     style = ("tab:blue", "--")
     mpi = True
+    periodic_cell = True
     # no ``models``: LIGGGHTS-PUBLIC runs no breakable bonds (plan refuses them)
 
     # --- detection ---------------------------------------------------------------------------
@@ -702,8 +756,8 @@ class LiggghtsEngine(Engine):
         return super().capabilities() + [
             "hertz", "hooke", "tangential-history", "tangential-damping-switch",
             "rolling-epsd2", "limit-force", "walls-primitive", "wall-material", "gravity",
-            "loads", "fixed-spheres", "contacts-table", "no-bonds", "no-local-damping",
-            "no-capillary", "no-mesh-walls"]
+            "loads", "fixed-spheres", "contacts-table", "periodic-cell", "no-bonds",
+            "no-local-damping", "no-capillary", "no-mesh-walls"]
 
     # --- plan and render (pure) ----------------------------------------------------------------
     def naive_input(self, scenario: Scenario) -> naive.NaiveInput:
@@ -746,7 +800,8 @@ class LiggghtsEngine(Engine):
             gamman=gamman, gammat=gammat, gravity=_gravity(scenario), loads=_loads(scenario),
             box_m=_box(scenario), skin_m=0.5 * min(s.radius_m for s in scenario.spheres),
             dt_s=float(scenario.dt_s), n_steps=n_steps,
-            output_every=int(scenario.output_every), thermo_every=max(1, n_steps // 20))
+            output_every=int(scenario.output_every), thermo_every=max(1, n_steps // 20),
+            periodic=scenario.periodic)
         return dataclasses.replace(p, native=_native(p))
 
     def contact_equivalents(self, plan: LiggghtsPlan, contact: Contact) -> Equivalents:
@@ -836,12 +891,16 @@ class LiggghtsEngine(Engine):
                                   "id": ids[atom - 1]})
         for col, out in PARTICLE_FROM_DUMP.items():
             particles[out] = table[col].to_numpy(dtype=float)
+        cell = None if plan.periodic is None else read_cell_table(workdir / CELL_FILE,
+                                                                  scenario.dt_s, evidence)
         contacts = pd.concat([wall_contacts(table, plan),
-                              pair_contacts(workdir, table, plan, evidence)], ignore_index=True)
+                              pair_contacts(workdir, table, plan, evidence, cell)],
+                             ignore_index=True)
         contacts = contacts.sort_values(["t_s", "i", "j"], kind="stable").reset_index(drop=True)
         particles = particles.sort_values(["t_s", "id"], kind="stable").reset_index(drop=True)
         return Trajectory(particles=particles, contacts=contacts,
-                          energy=mechanical_energy(particles, scenario))
+                          energy=mechanical_energy(particles, scenario),
+                          **({} if cell is None else {"cell": cell}))
 
     def stepping_time(self, workdir: Path) -> tuple[float | None, str]:
         """LIGGGHTS' own timer of the stepping (Loop time minus output time in its log)."""
@@ -889,12 +948,14 @@ def wall_contacts(table: pd.DataFrame, plan: LiggghtsPlan) -> pd.DataFrame:
 
 
 def pair_contacts(workdir: Path, table: pd.DataFrame, plan: LiggghtsPlan,
-                  evidence: dict) -> pd.DataFrame:
+                  evidence: dict, cell: pd.DataFrame | None = None) -> pd.DataFrame:
     """The sphere-sphere contacts of ``compute pair/gran/local`` (CONTACT_DUMP_COLUMNS), each
     pair once per output step: the force on the first atom a, recomputed by the pair style at
     the output step (docs/engines.md#per-contact-forces), and LIGGGHTS' overlap.
     i is the smaller sphere id (the force is negated when that is b); n = (x_i - x_j)/|x_i -
-    x_j| from the particle dump of the same step."""
+    x_j| from the particle dump of the same step. In a periodic box (``cell``: its table)
+    x_i - x_j is the minimum image with the box's lengths of that step: pair/gran/local lists
+    a pair across a face once, with j's image, whose centre the dump does not hold."""
     if len(plan.atoms) < 2:
         return _no_contacts()
     if not (workdir / CONTACTS_FILE).exists():
@@ -920,12 +981,27 @@ def pair_contacts(workdir: Path, table: pd.DataFrame, plan: LiggghtsPlan,
                          f"lacks (step {step[~known][0]})", **evidence)
     ids = np.array([s.id for s in plan.scenario.spheres])
     sign = np.where(ids[a - 1] < ids[b - 1], 1.0, -1.0)[:, None]
-    branch = sign * (grid[k, a - 1] - grid[k, b - 1])
+    branch = grid[k, a - 1] - grid[k, b - 1]
+    if cell is not None:
+        branch = minimum_image(branch, _cell_lengths(cell, steps, plan.scenario.dt_s,
+                                                     evidence)[k])[0]
+    branch = sign * branch
     normal = branch / np.linalg.norm(branch, axis=1)[:, None]
     on_a = local[[fx, fy, fz]].to_numpy(dtype=float)
     return _contacts_table(step * plan.scenario.dt_s, np.minimum(ids[a - 1], ids[b - 1]),
                            np.maximum(ids[a - 1], ids[b - 1]),
                            local[delta].to_numpy(dtype=float), sign * on_a, normal)
+
+
+def _cell_lengths(cell: pd.DataFrame, steps: np.ndarray, dt_s: float,
+                  evidence: dict) -> np.ndarray:
+    """The cell table's (L_x, L_y, L_z) at each output step (len(steps), 3)."""
+    at = lengths_by_step(cell, dt_s)
+    missing = [int(s) for s in steps if int(s) not in at]
+    if missing:
+        raise ParseError(f"{CELL_FILE} has no row at step {missing[0]} of the dumps",
+                         **evidence)
+    return np.array([at[int(s)] for s in steps], dtype=float)
 
 
 def parse_dump(path: Path, evidence: dict, required: tuple[str, ...] = DUMP_COLUMNS,
