@@ -38,8 +38,10 @@ MICRO, MILLI = 1e6, 1e3
 #: the page shows it at, and 64 colours keep anti-aliased lines smooth (the default suite's page
 #: stays under 2 MB).
 DPI, PNG_COLOURS = 80, 64
-#: Colours of a shaded picture (the 3D scenes' spheres) in its palette PNG.
-SHADED_COLOURS = 256
+#: Colours of a shaded picture (the 3D scenes' spheres) in its palette PNG: 128 looks the same as
+#: 256 at the page's size and saves 37 KB over the default suite's seven scenes (it had come
+#: within 3 KB of the 2 MB page once all four engines ran periodic_compression).
+SHADED_COLOURS = 128
 
 
 @dataclass
