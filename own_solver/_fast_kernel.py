@@ -224,8 +224,9 @@ DONE, REBUILD, NON_FINITE = 0, 1, 2
 
 _JIT = dict(cache=_CACHE, error_model="numpy")
 _INLINE = dict(cache=_CACHE, error_model="numpy", inline="always")
-#: never cached, and compiled only when a run asks for threads (threaded_advance): a process
-#: that has loaded or run numba's parallel code must not fork, and the workbench's runner forks
+#: compiled (or its code loaded, as part of threaded_advance's cached code) only when a run asks
+#: for threads: a process that has loaded or run numba's parallel code must not fork, and the
+#: workbench's runner forks. Not cached on its own: only threaded_advance calls it
 _PARALLEL = dict(cache=False, error_model="numpy", parallel=True)
 
 
@@ -1171,12 +1172,16 @@ _THREADED_ADVANCE = []
 
 
 def threaded_advance():
-    """:func:`advance` compiled (once per process, in memory) with contact_forces_parallel for
-    its contact forces: the same source, another global."""
+    """:func:`advance` compiled with contact_forces_parallel for its contact forces: the same
+    source, another global. Cached like the serial kernels, under a name of its own: numba files
+    a function by its qualified name and first line, which the twin would otherwise share with
+    :func:`advance` (whose cached code, with the serial loop, it would then load). It is loaded
+    or compiled only here, when a run asks for threads (never in a process that forks)."""
     if not _THREADED_ADVANCE:
         source = advance.py_func
         scope = dict(source.__globals__, THREADED_CONTACTS=contact_forces_parallel)
         twin = types.FunctionType(source.__code__, scope, "advance_threaded",
                                   source.__defaults__, source.__closure__)
-        _THREADED_ADVANCE.append(njit(cache=False, error_model="numpy")(twin))
+        twin.__qualname__ = "advance_threaded"
+        _THREADED_ADVANCE.append(njit(cache=_CACHE, error_model="numpy")(twin))
     return _THREADED_ADVANCE[0]

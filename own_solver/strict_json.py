@@ -57,10 +57,19 @@ def encode(obj: Any, *, infinity: str = "string", nan: str = "null",
                 for v in obj]
     if isinstance(obj, PurePath):
         return str(obj)
+    kind = getattr(getattr(obj, "dtype", None), "kind", "")
+    if kind in ("b", "i", "u") or (kind == "f" and _all_finite(obj)):
+        return obj.tolist()  # what the element-wise recursion below gives, at C speed
     if hasattr(obj, "tolist"):  # numpy arrays and scalars
         return encode(obj.tolist(), infinity=infinity, nan=nan,
                       string_infinity_under=string_infinity_under)
     return str(obj)
+
+
+def _all_finite(array) -> bool:
+    import numpy as np
+
+    return bool(np.isfinite(array).all())
 
 
 def decode(obj: Any) -> Any:

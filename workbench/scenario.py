@@ -437,12 +437,12 @@ class Scenario:
         """Every field, except ``translation`` when it is the default (``faithful``) and
         ``periodic`` when there is no cell: a scenario without them keeps the form, and so the
         run key, it had before they existed (``from_dict`` reads them as missing)."""
-        data = dataclasses.asdict(self)
+        data = _plain_fields(self)
         if data["translation"] == "faithful":
             del data["translation"]
         if data["periodic"] is None:
             del data["periodic"]
-        return _encode(data)
+        return data
 
     def canonical_json(self) -> str:
         """JSON with sorted keys and exact floats (repr), used for hashing and storage."""
@@ -477,6 +477,20 @@ class Scenario:
     @classmethod
     def from_json(cls, text: str) -> Scenario:
         return cls.from_dict(json.loads(text))
+
+
+def _plain_fields(obj: Any) -> Any:
+    """``_encode(dataclasses.asdict(obj))`` in one pass and without asdict's deep copies (the
+    fields are immutable: numbers, strings, tuples and frozen dataclasses), which took most of
+    the time of a 10⁶-sphere scenario's canonical form: dataclasses become dicts, tuples lists,
+    and every other value is encoded as strict JSON."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain_fields(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple | list):
+        return [_plain_fields(v) for v in obj]
+    if isinstance(obj, dict):
+        return {str(k): _plain_fields(v) for k, v in obj.items()}
+    return _encode(obj)
 
 
 def _encode(obj: Any) -> Any:

@@ -24,7 +24,6 @@ Regenerate the golden inputs with ``WORKBENCH_REGEN_GOLDEN=1``.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from pathlib import Path
 
@@ -39,13 +38,11 @@ from case_runs import (
     run_case,
 )
 from golden_compare import check_golden
+from periodic_lattice import check_the_servo_law, periodic_lattice
 
-from comparisons import homogenisation as hg
 from comparisons.checks import compare
 from own_solver.loads import hinge_terms
 from own_solver.materials import contact_moduli
-from own_solver.normal import hertz_force
-from own_solver.periodic import servo_strain_rate
 from workbench import damping
 from workbench.cases import get_case
 from workbench.cases import theory as th
@@ -68,7 +65,6 @@ from workbench.scenario import (
     ContactLaw,
     Load,
     Material,
-    PeriodicCell,
     Scenario,
     Sphere,
     Wall,
@@ -90,6 +86,8 @@ GOLDEN = Path(__file__).parent / "golden" / "lammps"
 # R = 4 mm, E = 70 GPa.
 R, RHO, E, NU = 0.004, 2500.0, 7.0e10, 0.28
 GLASS = Material("glass", E, NU)
+#: The E* LAMMPS gives a pair of glass spheres (the periodic lattice's Hertz force).
+LATTICE_E_STAR = lammps_moduli(E, NU)[0]
 RIGID = Material("rigid", math.inf, NU)
 FLOOR = Wall(-1, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), "rigid")
 
@@ -222,7 +220,7 @@ def test_declared_data(engine):
 # --- pure: the periodic cell --------------------------------------------------------------------
 
 def test_a_periodic_cell_is_a_periodic_box_deformed_by_the_servo_and_reported(engine):
-    sc = periodic_lattice()
+    sc = periodic_lattice(GLASS, R, RHO, LATTICE_E_STAR)
     cell = sc.periodic
     assert engine.supports(sc)
     plan = engine.plan(sc)
@@ -247,7 +245,7 @@ def test_a_periodic_cell_is_a_periodic_box_deformed_by_the_servo_and_reported(en
 
 def test_the_cell_table_is_read_from_fix_print_and_its_absence_is_a_parse_error(engine,
                                                                                 tmp_path):
-    sc = periodic_lattice()
+    sc = periodic_lattice(GLASS, R, RHO, LATTICE_E_STAR)
     with pytest.raises(ParseError, match=CELL_FILE):
         engine._read_cell(tmp_path, sc, {})
     (tmp_path / CELL_FILE).write_text("# step lx ly lz pxx pyy pzz\n"
@@ -264,7 +262,7 @@ def test_a_pair_across_a_face_of_the_periodic_box_gets_its_minimum_image_branch(
                                                                                 tmp_path):
     # sphere 1 near x = 0 touches sphere 2 near x = L through the face: the force on 1 by 2
     # points to +x (away from 2's image at x - L), not to -x (away from 2 in the box)
-    sc = periodic_lattice()
+    sc = periodic_lattice(GLASS, R, RHO, LATTICE_E_STAR)
     length, delta, f_n = sc.periodic.lengths_m[0], 1e-6, 3.0
     x = {1: R - delta / 2, 2: length - R + delta / 2}
     (tmp_path / CONTACTS_FILE).write_text(
@@ -348,36 +346,7 @@ def golden_scenarios():
         dt_s=1e-6, duration_s=1e-3, output_every=10)
     return {"wall_impact": wall_impact(), "mixed_materials_tilted_wall": mixed,
             "hooke_tension": hooke, "cantilever": cantilever(6, tip_load=0.5),
-            "periodic_lattice": periodic_lattice()}
-
-
-#: The periodic lattice's servo: p* = 1.25 p_0, so the box is squeezed at the largest rate
-#: for its first 55 steps and in proportion to the error for the other 145.
-LATTICE_TARGET, LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S = 1.25, 50.0, 6.0
-LATTICE_DT_S, LATTICE_STEPS = 1e-7, 200
-
-
-def lattice_stress(length_m, n=3):
-    """The mean stress of a simple cubic lattice of n³ spheres in a periodic box of side L,
-    each touching its six neighbours at the spacing a = L/n: f(2R − a)/a² with LAMMPS's Hertz
-    force of the one E, ν (Love–Weber: 3 n³ contacts of branch a over V = L³)."""
-    a = length_m / n
-    return float(hertz_force(lammps_moduli(E, NU)[0], R / 2, 2 * R - a)) / a ** 2
-
-
-def periodic_lattice(n=3, overlap=1e-3 * R):
-    """n³ glass spheres at rest on a simple cubic lattice of spacing 2R − overlap filling a
-    periodic box, every pair of neighbours (those across the faces included) in contact; the
-    servo's target LATTICE_TARGET times the lattice's stress, output every step. By symmetry
-    no sphere moves but with the box, so every number is a Hertz force of the box's side."""
-    a = 2 * R - overlap
-    spheres = tuple(sphere(k + 1, tuple((c + 0.5) * a for c in cell))
-                    for k, cell in enumerate(itertools.product(range(n), repeat=3)))
-    cell = PeriodicCell((n * a,) * 3, LATTICE_TARGET * lattice_stress(n * a, n),
-                        LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S)
-    return Scenario(name="periodic_lattice", materials=(GLASS,), spheres=spheres,
-                    contact=ContactLaw(restitution=0.5, friction=0.3), dt_s=LATTICE_DT_S,
-                    duration_s=LATTICE_STEPS * LATTICE_DT_S, output_every=1, periodic=cell)
+            "periodic_lattice": periodic_lattice(GLASS, R, RHO, LATTICE_E_STAR)}
 
 
 @pytest.mark.parametrize("name", ["cantilever", "hooke_tension", "mixed_materials_tilted_wall",
@@ -600,31 +569,8 @@ def test_the_servo_deforms_the_box_by_the_law_from_the_pressure_of_the_steps_for
     the clipped start and the proportional approach (own_solver.periodic.servo_strain_rate,
     the law's one home). At t = 0 (nothing deformed yet) the Love–Weber stress of the contacts
     table, every pair across a face in it with its image's branch, is the box's stress."""
-    sc = periodic_lattice()
-    servo = sc.periodic
-    traj = run(engine, sc, tmp_path, "periodic_lattice")
-    cell = traj.cell.sort_values("t_s")
-    assert len(cell) == LATTICE_STEPS + 1 and (np.diff(cell["t_s"]) > 0).all()
-    length = cell["lx_m"].to_numpy()
-    assert (cell["ly_m"].to_numpy() == length).all() and (cell["lz_m"].to_numpy() == length).all()
-    assert length[0] == servo.lengths_m[0]
-    pressure = cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].mean(axis=1).to_numpy()
-    box_of_forces = np.concatenate([length[:1], length[:-1]])
-    expected = [lattice_stress(L) for L in box_of_forces]
-    np.testing.assert_allclose(pressure, expected, rtol=1e-9)
-    raw = servo.servo_gain_1_s * (pressure - servo.target_mean_stress_Pa) / \
-        servo.target_mean_stress_Pa
-    rate = np.array([servo_strain_rate(p, servo.target_mean_stress_Pa, servo.servo_gain_1_s,
-                                       servo.max_strain_rate_1_s) for p in pressure])
-    assert (np.abs(raw) > servo.max_strain_rate_1_s).sum() > 10  # clipped
-    assert (np.abs(raw) < servo.max_strain_rate_1_s).sum() > 100  # proportional
-    np.testing.assert_allclose(length[1:] / length[:-1] - 1.0, rate[1:] * sc.dt_s, rtol=1e-6)
-    first = traj.particles[traj.particles["t_s"] == 0.0]
-    contacts = traj.contacts[traj.contacts["t_s"] == 0.0]
-    assert len(contacts) == 3 * len(sc.spheres)
-    stress = hg.love_weber(hg.contact_set(first, contacts, cell_m=(length[0],) * 3),
-                           length[0] ** 3)
-    assert stress.mean_Pa == pytest.approx(pressure[0], rel=1e-9)
+    sc = periodic_lattice(GLASS, R, RHO, LATTICE_E_STAR)
+    check_the_servo_law(run(engine, sc, tmp_path, "periodic_lattice"), sc, LATTICE_E_STAR)
 
 
 @pytest.mark.engine

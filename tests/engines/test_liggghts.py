@@ -26,7 +26,6 @@ Regenerate the golden inputs with ``WORKBENCH_REGEN_GOLDEN=1``.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 import re
 from pathlib import Path
@@ -45,11 +44,9 @@ from case_runs import (
     run_case,
 )
 from golden_compare import check_golden
+from periodic_lattice import check_the_servo_law, periodic_lattice
 
-from comparisons import homogenisation as hg
 from comparisons.checks import Reference, Tolerance
-from own_solver.normal import hertz_force
-from own_solver.periodic import servo_strain_rate
 from workbench import damping
 from workbench.cases import get_case
 from workbench.cases import theory as th
@@ -80,7 +77,6 @@ from workbench.scenario import (
     ContactLaw,
     Load,
     Material,
-    PeriodicCell,
     Scenario,
     Sphere,
     Wall,
@@ -90,6 +86,9 @@ from workbench.trajectory import CELL_COLUMNS
 GOLDEN = Path(__file__).parent / "golden" / "liggghts"
 
 E, NU, R, RHO = 7.0e10, 0.28, 0.004, 2700.0
+#: The periodic lattice's one material, and the E* LIGGGHTS mixes for two spheres of it.
+LATTICE_MATERIAL = Material("sphere", E, NU)
+LATTICE_E_STAR = th.contact_moduli(E, NU, E, NU)[0]
 MASS = 4.0 / 3.0 * math.pi * R**3 * RHO
 #: The impact of the pure tests and of a golden input: 1 m/s along -z onto the plane z = 0 from
 #: a gap of R/1000, dt = t_c/200 and 1.6 t_c + gap/v of the elastic Hertz impact on a rigid wall
@@ -118,38 +117,6 @@ def pair():
                                             velocity_m_s=(-0.5, 0.0, 0.0))),
                     materials=materials(), contact=ContactLaw(), dt_s=DT_S,
                     duration_s=DURATION_S)
-
-
-#: The periodic lattice's servo: p* = 1.25 p_0, so the box is squeezed at the largest rate
-#: for its first steps and in proportion to the error for the rest.
-LATTICE_TARGET, LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S = 1.25, 50.0, 6.0
-LATTICE_DT_S, LATTICE_STEPS = 1e-7, 200
-
-
-def lattice_stress(length_m, n=3):
-    """The mean stress of a simple cubic lattice of n³ spheres in a periodic box of side L,
-    each touching its six neighbours at the spacing a = L/n: f(2R − a)/a² with the Hertz force
-    of the Y* LIGGGHTS mixes for two spheres of one type (Love–Weber: 3 n³ contacts of branch
-    a over V = L³)."""
-    a = length_m / n
-    y_star = th.contact_moduli(E, NU, E, NU)[0]
-    return float(hertz_force(y_star, R / 2, 2 * R - a)) / a ** 2
-
-
-def periodic_lattice(n=3, overlap=1e-3 * R):
-    """n³ spheres at rest on a simple cubic lattice of spacing 2R − overlap filling a periodic
-    box, every pair of neighbours (those across the faces included) in contact; the servo's
-    target LATTICE_TARGET times the lattice's stress, output every step. By symmetry no sphere
-    moves but with the box, so every number is a Hertz force of the box's side."""
-    a = 2 * R - overlap
-    spheres = tuple(Sphere(k + 1, tuple((c + 0.5) * a for c in cell), R, RHO, "sphere")
-                    for k, cell in enumerate(itertools.product(range(n), repeat=3)))
-    cell = PeriodicCell((n * a,) * 3, LATTICE_TARGET * lattice_stress(n * a, n),
-                        LATTICE_GAIN_1_S, LATTICE_MAX_RATE_1_S)
-    return Scenario(name="periodic_lattice", materials=(Material("sphere", E, NU),),
-                    spheres=spheres, contact=ContactLaw(restitution=0.5, friction=0.3),
-                    dt_s=LATTICE_DT_S, duration_s=LATTICE_STEPS * LATTICE_DT_S,
-                    output_every=1, periodic=cell)
 
 
 @pytest.fixture(scope="module")
@@ -284,7 +251,7 @@ GOLDEN_CASES = {
                Wall(-2, (0.02, 0.0, 0.0), (-1.0, 0.0, 0.0), "steel"),
                Wall(-3, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), "steel")),
         gravity_m_s2=(0.0, 0.0, -9.81)),
-    "periodic_lattice": periodic_lattice,
+    "periodic_lattice": lambda: periodic_lattice(LATTICE_MATERIAL, R, RHO, LATTICE_E_STAR),
 }
 
 
@@ -401,7 +368,7 @@ def test_a_periodic_cell_is_a_periodic_box_deformed_by_the_servo_and_reported(en
     end_of_step in the order defined), the cell table's row at step 0 is printed after a
     ``run 0``; the native parameters; a scenario without a cell keeps its shrink-wrapped box
     (its golden inputs are unchanged) and carries none of it."""
-    sc = periodic_lattice()
+    sc = periodic_lattice(LATTICE_MATERIAL, R, RHO, LATTICE_E_STAR)
     cell = sc.periodic
     assert engine.supports(sc) and "periodic-cell" in engine.capabilities()
     assert engine.plan(sc).box_m == tuple((0.0, length) for length in cell.lengths_m)
@@ -452,7 +419,7 @@ def test_a_pair_across_a_face_of_the_periodic_box_gets_its_minimum_image_branch(
     # sphere 1 near x = 0 touches sphere 2 near x = L through the face: its normal points to
     # +x (away from 2's image at x - L), not to -x (away from 2 in the box), so the force on 1
     # along +x is a repulsive normal force
-    sc = periodic_lattice()
+    sc = periodic_lattice(LATTICE_MATERIAL, R, RHO, LATTICE_E_STAR)
     length, delta, f_n = sc.periodic.lengths_m[0], 1e-6, 3.0
     (tmp_path / CONTACTS_FILE).write_text(
         "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n"
@@ -766,32 +733,8 @@ def test_the_servo_deforms_the_box_by_the_law_from_the_pressure_of_the_steps_for
     the proportional approach (own_solver.periodic.servo_strain_rate, the law's one home). At
     t = 0 (nothing deformed yet) the Love–Weber stress of the contacts table, every pair across
     a face in it once with its image's branch, is the box's stress."""
-    sc = periodic_lattice()
-    servo = sc.periodic
-    traj = run(real_engine, sc, tmp_path, "periodic_lattice")
-    cell = traj.cell.sort_values("t_s")
-    assert len(cell) == LATTICE_STEPS + 1 and (np.diff(cell["t_s"]) > 0).all()
-    length = cell["lx_m"].to_numpy()
-    assert (cell["ly_m"].to_numpy() == length).all() and (cell["lz_m"].to_numpy() == length).all()
-    assert length[0] == servo.lengths_m[0]
-    pressure = cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].mean(axis=1).to_numpy()
-    box_of_forces = np.concatenate([length[:1], length[:-1]])
-    np.testing.assert_allclose(pressure, [lattice_stress(x) for x in box_of_forces], rtol=1e-9)
-    raw = servo.servo_gain_1_s * (pressure - servo.target_mean_stress_Pa) / \
-        servo.target_mean_stress_Pa
-    rate = np.array([servo_strain_rate(p, servo.target_mean_stress_Pa, servo.servo_gain_1_s,
-                                       servo.max_strain_rate_1_s) for p in pressure])
-    assert (np.abs(raw) > servo.max_strain_rate_1_s).sum() > 10  # clipped
-    assert (np.abs(raw) < servo.max_strain_rate_1_s).sum() > 100  # proportional
-    np.testing.assert_allclose(length[1:] / length[:-1] - 1.0, rate[1:] * sc.dt_s, rtol=1e-6)
-    first = traj.particles[traj.particles["t_s"] == 0.0]
-    contacts = traj.contacts[traj.contacts["t_s"] == 0.0]
-    assert len(contacts) == 3 * len(sc.spheres)
-    stress = hg.love_weber(hg.contact_set(first, contacts, cell_m=(length[0],) * 3),
-                           length[0] ** 3)
-    assert stress.mean_Pa == pytest.approx(pressure[0], rel=1e-9)
-    # remap x: the velocities are the fluctuations about the box's affine field, here none
-    assert np.abs(traj.particles[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy()).max() < 1e-9
+    sc = periodic_lattice(LATTICE_MATERIAL, R, RHO, LATTICE_E_STAR)
+    check_the_servo_law(run(real_engine, sc, tmp_path, "periodic_lattice"), sc, LATTICE_E_STAR)
 
 
 @pytest.mark.engine

@@ -41,7 +41,7 @@ from workbench.engines.yade import (
     _environment,
     servo_source,
 )
-from workbench.errors import EngineRunError, UnstableRun
+from workbench.errors import EngineRunError, ParseError, UnstableRun
 from workbench.scenario import (
     Bond,
     BondMaterial,
@@ -800,6 +800,13 @@ def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_cell(
     first = p[p["t_s"] == cell["t_s"].iloc[1]]
     speed = np.linalg.norm(first[["vx_m_s", "vy_m_s", "vz_m_s"]].to_numpy(), axis=1)
     assert (speed < 1e-12).sum() >= len(speed) // 2
+    # a cell table without rows, or without a column, is a parse error naming the file
+    path = tmp_path / "periodic-32" / yade_driver.CELL_FILE
+    header, *_ = path.read_text().splitlines()
+    for text in (header + "\n", header.rsplit(",", 1)[0] + "\n0,1,1,1,0,0\n"):
+        path.write_text(text)
+        with pytest.raises(ParseError, match=yade_driver.CELL_FILE):
+            engine.read(tmp_path / "periodic-32")
 
 
 @pytest.mark.engine

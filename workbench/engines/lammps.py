@@ -111,7 +111,13 @@ from .base import (
     periodic_native,
     scenario_file,
 )
-from .cell_table import FIX_DEFORM_SERVO, lengths_by_step, read_cell_table
+from .cell_table import (
+    CELL_FILE,
+    FIX_DEFORM_SERVO,
+    lengths_at,
+    read_cell_table,
+    servo_numbers,
+)
 from .logs import stepping_time_from_log
 from .process import STDERR_FILE, STDOUT_FILE, RunRecord, output_tail, probe
 from .templates import template_environment
@@ -122,7 +128,6 @@ LOG_FILE = "log.lammps"
 PARTICLES_FILE = "particles.dump"
 CONTACTS_FILE = "contacts.dump"
 BROKEN_FILE = "broken.dump"
-CELL_FILE = "cell.txt"
 
 #: Strength given to LAMMPS for an infinite bond strength (the criterion's term is then 0 to
 #: machine precision); with both strengths infinite the bonds are declared unbreakable instead.
@@ -632,14 +637,6 @@ def _wall_text(w: WallModel) -> dict:
     return entry
 
 
-def _periodic_text(cell: PeriodicPlan) -> dict:
-    """The numbers of the servo block of ``in.lammps.j2``: the initial lengths (fix deform's
-    variable style gives the change from them), the target, gain and largest rate."""
-    return {"lengths": [num(x) for x in cell.lengths_m],
-            "target": num(cell.target_mean_stress_Pa), "gain": num(cell.gain_1_s),
-            "max_rate": num(cell.max_strain_rate_1_s)}
-
-
 def _render(p: LammpsPlan, engine_name: str) -> InputBundle:
     """The input script and data file from the plan alone (pure)."""
     env = template_environment("lammps", trim_blocks=False)
@@ -688,7 +685,9 @@ def _render(p: LammpsPlan, engine_name: str) -> InputBundle:
         "particles_file": PARTICLES_FILE, "particle_columns": " ".join(columns),
         "dt": num(p.dt_s), "n_steps": p.n_steps, "thermo_every": p.thermo_every,
         "boundary": "f f f" if p.periodic is None else "p p p",
-        "periodic": _periodic_text(p.periodic) if p.periodic is not None else None,
+        "periodic": None if p.periodic is None else servo_numbers(
+            p.periodic.lengths_m, p.periodic.target_mean_stress_Pa, p.periodic.gain_1_s,
+            p.periodic.max_strain_rate_1_s, num),
         "cell_file": CELL_FILE,
     }
     data_context = {"spheres": spheres, "n_types": len(p.type_materials), "bonded": bonded,
@@ -935,7 +934,6 @@ class LammpsEngine(Engine):
         rows = []
         radius = {s.id: s.radius_m for s in scenario.spheres}
         dt = scenario.dt_s
-        cell_at = None if cell is None else lengths_by_step(cell, dt)
         walls = self.plan(scenario).walls
         positions = {}
         for step, col in table:
@@ -978,13 +976,12 @@ class LammpsEngine(Engine):
                 nowhere = np.zeros(3)
                 branch = (np.array([at.get(k, nowhere) for k in a.tolist()]).reshape(-1, 3)
                           - np.array([at.get(k, nowhere) for k in b.tolist()]).reshape(-1, 3))
-                if cell_at is not None:
-                    if step not in cell_at:
-                        raise ParseError(f"{CELL_FILE} has no row at step {step} of "
-                                         f"{CONTACTS_FILE}", engine=self.name, run_dir=workdir,
-                                         stderr_tail=output_tail(workdir))
+                if cell is not None:
                     # a pair across a face of the periodic box meets b's image
-                    branch = minimum_image(branch, cell_at[step])[0]
+                    evidence = {"engine": self.name, "run_dir": workdir,
+                                "stderr_tail": output_tail(workdir)}
+                    branch = minimum_image(branch, lengths_at(cell, [step], dt, CONTACTS_FILE,
+                                                              evidence)[0])[0]
                 on_a = force[:, None] * branch / dist[:, None] + data[:, 5:8]
                 on_i = np.where((a == i)[:, None], on_a, -on_a)[keep]
                 rows.extend(zip(np.full(int(keep.sum()), step * dt), i[keep].tolist(),

@@ -117,7 +117,13 @@ from .base import (
     periodic_native,
     scenario_file,
 )
-from .cell_table import FIX_DEFORM_SERVO, lengths_by_step, read_cell_table
+from .cell_table import (
+    CELL_FILE,
+    FIX_DEFORM_SERVO,
+    lengths_at,
+    read_cell_table,
+    servo_numbers,
+)
 from .logs import stepping_time_from_log
 from .process import RunRecord, output_tail, probe
 from .templates import template_environment
@@ -129,7 +135,6 @@ FINAL_DUMP_FILE = "final.dump"
 CONTACTS_FILE = "contacts.dump"
 FINAL_CONTACTS_FILE = "final_contacts.dump"
 LOG_FILE = "log.liggghts"
-CELL_FILE = "cell.txt"
 #: A row of the cell table as LIGGGHTS prints it (``read_cell_table``'s columns): immediate
 #: variables, which LIGGGHTS writes with 20 significant digits (exact doubles).
 CELL_ROW = ("$(step) $(lx) $(ly) $(lz) $(f_servo_pressure[2]) $(f_servo_pressure[3]) "
@@ -681,18 +686,12 @@ def _context(p: LiggghtsPlan) -> dict[str, object]:
         "spheres": spheres,
         "box": [[num(lo), num(hi)] for lo, hi in p.box_m],
         "boundary": p.boundary,
-        "periodic": None if p.periodic is None else _periodic_context(p.periodic),
+        "periodic": None if p.periodic is None else servo_numbers(
+            p.periodic.lengths_m, p.periodic.target_mean_stress_Pa, p.periodic.servo_gain_1_s,
+            p.periodic.max_strain_rate_1_s, num),
         "cell_file": CELL_FILE,
         "cell_row": CELL_ROW,
     }
-
-
-def _periodic_context(cell: PeriodicCell) -> dict[str, object]:
-    """The numbers of the servo block of ``in.liggghts.j2``: the initial lengths (fix deform's
-    variable style takes the change from them), the target, the gain and the largest rate."""
-    return {"lengths": [num(x) for x in cell.lengths_m],
-            "target": num(cell.target_mean_stress_Pa), "gain": num(cell.servo_gain_1_s),
-            "max_rate": num(cell.max_strain_rate_1_s)}
 
 
 @functools.lru_cache(maxsize=8)
@@ -983,25 +982,14 @@ def pair_contacts(workdir: Path, table: pd.DataFrame, plan: LiggghtsPlan,
     sign = np.where(ids[a - 1] < ids[b - 1], 1.0, -1.0)[:, None]
     branch = grid[k, a - 1] - grid[k, b - 1]
     if cell is not None:
-        branch = minimum_image(branch, _cell_lengths(cell, steps, plan.scenario.dt_s,
-                                                     evidence)[k])[0]
+        branch = minimum_image(branch, lengths_at(cell, steps, plan.scenario.dt_s,
+                                                  "the dumps", evidence)[k])[0]
     branch = sign * branch
     normal = branch / np.linalg.norm(branch, axis=1)[:, None]
     on_a = local[[fx, fy, fz]].to_numpy(dtype=float)
     return _contacts_table(step * plan.scenario.dt_s, np.minimum(ids[a - 1], ids[b - 1]),
                            np.maximum(ids[a - 1], ids[b - 1]),
                            local[delta].to_numpy(dtype=float), sign * on_a, normal)
-
-
-def _cell_lengths(cell: pd.DataFrame, steps: np.ndarray, dt_s: float,
-                  evidence: dict) -> np.ndarray:
-    """The cell table's (L_x, L_y, L_z) at each output step (len(steps), 3)."""
-    at = lengths_by_step(cell, dt_s)
-    missing = [int(s) for s in steps if int(s) not in at]
-    if missing:
-        raise ParseError(f"{CELL_FILE} has no row at step {missing[0]} of the dumps",
-                         **evidence)
-    return np.array([at[int(s)] for s in steps], dtype=float)
 
 
 def parse_dump(path: Path, evidence: dict, required: tuple[str, ...] = DUMP_COLUMNS,

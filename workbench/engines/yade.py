@@ -850,6 +850,9 @@ class YadeEngine(Engine):
                 cell = pd.read_csv(workdir / driver.CELL_FILE)
             except (OSError, ValueError, pd.errors.ParserError) as exc:
                 raise ParseError(f"unreadable YADE cell table: {exc}", **evidence) from exc
+            if tuple(cell.columns) != driver.CELL_COLUMNS or cell.empty:
+                raise ParseError(f"{driver.CELL_FILE} holds no rows of the columns "
+                                 f"{', '.join(driver.CELL_COLUMNS)}", **evidence)
         return Trajectory(particles=particles, contacts=contacts, bonds=bonds, energy=energy,
                           cell=cell)
 
