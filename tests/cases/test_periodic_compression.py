@@ -24,6 +24,7 @@ from workbench.cases.periodic_compression import (
     random_gas,
 )
 from workbench.engines import ENGINE_NAMES, get_engine
+from workbench.engines.sanity import cell_too_small
 from workbench.errors import InputError
 from workbench.scenario import PeriodicCell, Scenario, Sphere
 from workbench.trajectory import Trajectory
@@ -225,3 +226,21 @@ def test_own_compresses_to_the_target_within_1_percent_and_love_weber_equals_the
     assert identity.verdict == "pass" and identity.rel_error < 1e-3
     assert all(x.verdict in ("pass", "not-comparable") for x in rows)
     assert 0.5 < r.observed["packing_fraction"] < 0.66
+
+
+def test_a_cell_shrunk_to_two_diameters_is_refused_by_the_sanity_stage():
+    """Minimum image holds only while every length exceeds two sphere diameters (Scenario
+    checks it at the start); a run whose cell table goes below it is unstable, whatever the
+    engine did, and the reason names the length and the time."""
+    traj, _, _, _ = lattice_trajectory()
+    periodic = CASE.build({"n_particles": 40})
+    spheres = tuple(Sphere(s.id, s.position_m, R, 2500.0, "sphere") for s in periodic.spheres)
+    scenario = dataclasses.replace(periodic, spheres=spheres)
+    assert cell_too_small(traj, scenario) == ""
+    assert cell_too_small(traj, dataclasses.replace(scenario, periodic=None)) == ""
+    shrunk = traj.cell.copy()
+    shrunk.loc[1, ["lx_m", "ly_m", "lz_m"]] = (4 * R, 9 * R, 9 * R)
+    reason = cell_too_small(Trajectory(particles=traj.particles, cell=shrunk), scenario)
+    assert "minimum image" in reason and f"{4 * R:.6g} m" in reason and "t = 0.5 s" in reason
+    shrunk.loc[1, "lx_m"] = 4 * R * (1 + 1e-12)
+    assert cell_too_small(Trajectory(particles=traj.particles, cell=shrunk), scenario) == ""

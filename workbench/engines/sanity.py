@@ -17,7 +17,8 @@ from .process import output_tail
 def check_trajectory(traj: Trajectory, workdir: Path, scenario: Scenario, engine: str
                      ) -> Trajectory:
     """Output present, every sphere present to the end of the run, finite numbers, no energy
-    growth (:func:`energy_growth`); raises ParseError or UnstableRun with the evidence."""
+    growth (:func:`energy_growth`), a periodic cell that still admits minimum image
+    (:func:`cell_too_small`); raises ParseError or UnstableRun with the evidence."""
     evidence = dict(engine=engine, run_dir=workdir, stderr_tail=output_tail(workdir))
     if traj.particles.empty:
         raise ParseError("the engine wrote no particle output", **evidence)
@@ -46,7 +47,28 @@ def check_trajectory(traj: Trajectory, workdir: Path, scenario: Scenario, engine
     growth = energy_growth(traj, scenario)
     if growth:
         raise UnstableRun(growth, **evidence)
+    shrunk = cell_too_small(traj, scenario)
+    if shrunk:
+        raise UnstableRun(shrunk, **evidence)
     return traj
+
+
+def cell_too_small(traj: Trajectory, scenario: Scenario) -> str:
+    """Why a periodic run's cell no longer admits minimum image ("" when it does): a length of
+    the cell table at or below two sphere diameters, the bound Scenario holds the cell to at the
+    start (beyond it a pair may meet two images of each other and the branches the
+    observables take are wrong, whatever the engine did)."""
+    if scenario.periodic is None or traj.cell.empty:
+        return ""
+    bound = 4.0 * max(s.radius_m for s in scenario.spheres)
+    lengths = traj.cell[["lx_m", "ly_m", "lz_m"]].to_numpy()
+    small = lengths.min(axis=1) <= bound
+    if not small.any():
+        return ""
+    k = int(np.argmax(small))
+    return (f"the periodic cell shrank to {lengths[k].min():.6g} m at t = "
+            f"{traj.cell['t_s'].iloc[k]:.6g} s, at most two sphere diameters ({bound:.6g} m): "
+            "minimum image no longer holds")
 
 
 def energy_growth(traj: Trajectory, scenario: Scenario, factor: float = 10.0) -> str:
