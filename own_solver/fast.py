@@ -597,6 +597,15 @@ class Driver:
         self.drifted = code == k.REBUILD
         return int(step), int(code)
 
+    def prepare(self) -> None:
+        """Load (or, the first time on a machine, compile) the step kernel this run uses, by
+        advancing over an empty range of steps (the kernel returns at once and changes nothing):
+        solver.run calls it before its clock starts, so that ``wall_s`` times the stepping and
+        not the compilation (about 20 s for the threaded kernel)."""
+        drifted = self.drifted
+        self.advance(1, 0, -1)
+        self.drifted = drifted
+
     def evaluation(self) -> FastEvaluation:
         """The contacts of the last step (its table values if it was the report step)."""
         return FastEvaluation(

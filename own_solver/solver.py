@@ -588,6 +588,7 @@ def _run_compiled(model, system, estimate, dt, n_steps, output_every, skin, prog
             candidates.append((step // report_every + 1) * report_every)
         return min(candidates)
 
+    driver.prepare()
     watch.started = time.perf_counter()
     step = 0
     while step < n_steps:

@@ -483,3 +483,34 @@ def test_a_thread_count_is_checked():
     model = dense_packing(5, LAWS["hertz clamped"], count=20)
     with pytest.raises(dem.ModelError, match="threads"):
         dem.run(model, 1e-7, 1e-6, kernel="numba", threads=0)
+
+
+
+def test_preparing_the_step_kernel_changes_nothing():
+    """Driver.prepare advances over an empty range of steps (solver.run calls it before its
+    clock starts): a run prepared first gives the same state, ledger and contact history to the
+    last bit as one that is not, and prepare alone moves nothing."""
+    model = settling_model(count=64)
+    system = build_system(model)
+    spheres = model.spheres
+
+    def driver():
+        d = fast.Driver(system, spheres.position_m, spheres.velocity_m_s,
+                        spheres.angular_velocity_rad_s, 1e-6, 0.2e-3, system.rupture_distance)
+        d.initial()
+        return d
+
+    prepared, plain = driver(), driver()
+    before = [a.copy() for a in (prepared.position, prepared.velocity, prepared.ledger)]
+    prepared.prepare()
+    assert all(np.array_equal(a, b) for a, b in
+               zip(before, (prepared.position, prepared.velocity, prepared.ledger), strict=True))
+    assert not prepared.drifted
+    for d in (prepared, plain):
+        step, code = d.advance(1, 200, -1)
+        while code == fast.REBUILD:
+            d.rebuild()
+            step, code = d.advance(step, 200, -1)
+    for name in ("position", "velocity", "spin", "ledger"):
+        assert np.array_equal(getattr(prepared, name), getattr(plain, name)), name
+    assert np.array_equal(prepared.history.rows, plain.history.rows)
