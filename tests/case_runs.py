@@ -1,7 +1,8 @@
 """What the engine test files share: a scenario or a case variant run as the runner runs it
 (render, run, read and the sanity stage), the case's own theory check of the result, the
-set-up of docs/engines.md#clamped-restitution-check, and the check that a run's contact force
-vectors sum to each sphere's contact force (docs/engines.md#per-contact-forces)."""
+set-up of docs/engines.md#clamped-restitution-check, the check that a run's contact force
+vectors sum to each sphere's contact force (docs/engines.md#per-contact-forces), and the
+acceptance of periodic_compression on any engine."""
 
 from __future__ import annotations
 
@@ -166,3 +167,31 @@ def assert_contact_forces_complete(r):
     else:  # the tangential force matters: it reaches the Coulomb limit while sliding
         mu = r.params["friction"]
         assert c["ft_N"].max() >= 0.9 * mu * c["fn_N"].max()
+
+
+#: periodic_compression at 32 spheres: a few seconds on every engine (a small cell takes a servo
+#: twice as quick as the default one)
+PERIODIC_32 = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
+               "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
+
+
+def periodic_compression_acceptance(engine, tmp_path, label="periodic-32"):
+    """The case's acceptance on ``engine`` at ``PERIODIC_32``: both stresses within 1 % of the
+    target, the Love–Weber stress of the contacts table equal to the engine's cell stress within
+    0.1 %, every theory check passing (or not comparable), a jammed packing fraction, and a cell
+    row at every output time from t = 0, where the gas is at rest in its initial cell. Returns
+    the run (``run_case``) for an engine's own further checks."""
+    r = run_case(engine, tmp_path, "periodic_compression", PERIODIC_32, label)
+    target = r.params["target_mean_stress_Pa"]
+    for name in ("mean_stress_Pa", "boundary_stress_Pa"):
+        assert abs(r.observed[name] / target - 1) < 0.01, (name, r.observed[name])
+    rows = r.case.checks(r.params, r.observed, engine.name)
+    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
+    assert identity.verdict == "pass" and identity.rel_error < 1e-3
+    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
+    assert 0.5 < r.observed["packing_fraction"] < 0.66
+    cell = r.traj.cell
+    assert list(cell["t_s"]) == sorted(r.traj.particles["t_s"].unique())
+    assert tuple(cell[["lx_m", "ly_m", "lz_m"]].iloc[0]) == r.scenario.periodic.lengths_m
+    assert (cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].iloc[0] == 0.0).all()
+    return r

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from case_runs import run_case
+from case_runs import periodic_compression_acceptance
 
 from workbench.cases import all_cases, get_case
 from workbench.cases.periodic_compression import (
@@ -215,17 +215,7 @@ def test_own_compresses_to_the_target_within_1_percent_and_love_weber_equals_the
     """The acceptance on own, at 32 spheres (a few seconds; a small cell takes a servo twice
     as quick): every theory check of the case passes — the target within 1 % for both
     stresses, the Love–Weber identity within 0.1 %."""
-    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
-                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
-    r = run_case(get_engine("own"), tmp_path, "periodic_compression", overrides, "own-32")
-    target = r.params["target_mean_stress_Pa"]
-    assert abs(r.observed["mean_stress_Pa"] / target - 1) < 0.01
-    assert abs(r.observed["boundary_stress_Pa"] / target - 1) < 0.01
-    rows = r.case.checks(r.params, r.observed, "own")
-    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
-    assert identity.verdict == "pass" and identity.rel_error < 1e-3
-    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
-    assert 0.5 < r.observed["packing_fraction"] < 0.66
+    periodic_compression_acceptance(get_engine("own"), tmp_path)
 
 
 def test_a_cell_shrunk_to_two_diameters_is_refused_by_the_sanity_stage():

@@ -34,6 +34,7 @@ from case_runs import (
     assert_contact_forces_complete,
     assert_meets_theory,
     clamped_restitution_check,
+    periodic_compression_acceptance,
     run,
     run_case,
 )
@@ -581,14 +582,4 @@ def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_box_s
     by both stresses, the Love–Weber stress of the contacts table equals LAMMPS's box stress
     within 0.1 % (measured 1e-7: the forces of the contacts table are recomputed at the output
     step), and every theory check passes."""
-    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
-                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
-    r = run_case(engine, tmp_path, "periodic_compression", overrides, "periodic-32")
-    target = r.params["target_mean_stress_Pa"]
-    assert abs(r.observed["mean_stress_Pa"] / target - 1) < 0.01
-    assert abs(r.observed["boundary_stress_Pa"] / target - 1) < 0.01
-    rows = r.case.checks(r.params, r.observed, engine.name)
-    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
-    assert identity.verdict == "pass" and identity.rel_error < 1e-3
-    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
-    assert 0.5 < r.observed["packing_fraction"] < 0.66
+    periodic_compression_acceptance(engine, tmp_path)

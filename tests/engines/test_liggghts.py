@@ -40,6 +40,7 @@ from case_runs import (
     assert_meets_theory,
     assert_within,
     clamped_restitution_check,
+    periodic_compression_acceptance,
     run,
     run_case,
 )
@@ -746,21 +747,7 @@ def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_box_s
     within 0.1 % (the contacts table's forces are recomputed at the output step, after that
     step's deformation), every theory check passes, and the cell table has a row at every
     output time from t = 0, where the gas is at rest in its initial cell."""
-    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
-                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
-    r = run_case(real_engine, tmp_path, "periodic_compression", overrides, "periodic-32")
-    target = r.params["target_mean_stress_Pa"]
-    assert abs(r.observed["mean_stress_Pa"] / target - 1) < 0.01
-    assert abs(r.observed["boundary_stress_Pa"] / target - 1) < 0.01
-    rows = r.case.checks(r.params, r.observed, real_engine.name)
-    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
-    assert identity.verdict == "pass" and identity.rel_error < 1e-3
-    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
-    assert 0.5 < r.observed["packing_fraction"] < 0.66
-    cell = r.traj.cell
-    assert list(cell["t_s"]) == sorted(r.traj.particles["t_s"].unique())
-    assert tuple(cell[["lx_m", "ly_m", "lz_m"]].iloc[0]) == r.scenario.periodic.lengths_m
-    assert (cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].iloc[0] == 0.0).all()
+    periodic_compression_acceptance(real_engine, tmp_path)
 
 
 @pytest.mark.engine

@@ -20,7 +20,7 @@ from pathlib import Path
 import jinja2
 import numpy as np
 import pytest
-from case_runs import run_case
+from case_runs import periodic_compression_acceptance
 from golden_compare import check_golden
 
 from own_solver.materials import contact_moduli
@@ -779,21 +779,8 @@ def test_periodic_compression_reaches_the_target_and_love_weber_equals_the_cell(
     step (L(t_1)/L_0 = (1 − ε̇_max dt)^k within half a step's strain: one step more or less is
     a whole step's, and the gas barely touches before t_1); fluctuation velocities (a sphere
     that has touched nothing yet is at rest, where its total velocity is ε̇ x)."""
-    overrides = {"n_particles": 32, "initial_packing_fraction": 0.35, "hold_time_s": 0.012,
-                 "servo_gain_1_s": 20.0, "max_strain_rate_1_s": 20.0}
-    r = run_case(engine, tmp_path, "periodic_compression", overrides, "periodic-32")
-    target = r.params["target_mean_stress_Pa"]
-    for name in ("mean_stress_Pa", "boundary_stress_Pa"):
-        assert abs(measured(f"periodic 32 {name}", r.observed[name], target) / target - 1) < 0.01
-    rows = r.case.checks(r.params, r.observed, engine.name)
-    identity = next(x for x in rows if x.reference_kind == "theory:love-weber")
-    assert identity.verdict == "pass" and identity.rel_error < 1e-3
-    assert all(x.verdict in ("pass", "not-comparable") for x in rows)
-    assert 0.5 < r.observed["packing_fraction"] < 0.66
+    r = periodic_compression_acceptance(engine, tmp_path)
     cell, p = r.traj.cell, r.traj.particles
-    assert list(cell["t_s"]) == sorted(p["t_s"].unique())
-    assert tuple(cell[["lx_m", "ly_m", "lz_m"]].iloc[0]) == r.scenario.periodic.lengths_m
-    assert (cell[["sxx_Pa", "syy_Pa", "szz_Pa"]].iloc[0] == 0.0).all()
     rate, dt, k = r.params["max_strain_rate_1_s"], r.scenario.dt_s, r.scenario.output_every
     ratio = cell["lx_m"].iloc[1] / cell["lx_m"].iloc[0]
     assert abs(ratio / (1.0 - rate * dt) ** k - 1.0) < 0.5 * rate * dt
