@@ -39,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from own_solver.materials import sphere_mass, sphere_volume
+from own_solver.periodic import minimum_image
 
 POSITION = ("x_m", "y_m", "z_m")
 #: The optional contacts columns: the total contact force on sphere ``i`` by body ``j``.
@@ -199,8 +200,7 @@ def contact_set(particles_at_t: pd.DataFrame, contacts_at_t: pd.DataFrame,
         lengths = np.asarray(cell_m, dtype=float)
         if lengths.shape != (3,) or not np.all(np.isfinite(lengths) & (lengths > 0.0)):
             raise ValueError(f"cell_m = {cell_m!r}: must be three finite lengths > 0")
-        pair = branch[sphere_j]
-        branch[sphere_j] = pair - lengths * np.round(pair / lengths)
+        branch[sphere_j] = minimum_image(branch[sphere_j], lengths)[0]
         tail[sphere_j] = x_i[sphere_j] - branch[sphere_j]
     if sphere_j.any():
         length = np.linalg.norm(branch[sphere_j], axis=1)

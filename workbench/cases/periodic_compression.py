@@ -92,6 +92,7 @@ from comparisons.checks import Check, make_check
 from comparisons.declarations import Notes
 from own_solver.materials import sphere_volume
 from own_solver.normal import hertz_tangent_stiffness
+from own_solver.periodic import minimum_image
 
 from ..errors import InputError
 from ..scenario import PeriodicCell, Scenario, Sphere
@@ -176,8 +177,7 @@ def random_gas(n_particles: int, radius_m: float, length_m: float, seed: int) ->
     for k in range(n_particles):
         for _ in range(MAX_PROPOSALS):
             x = rng.uniform(0.0, length_m, 3)
-            d = placed[:k] - x
-            d -= length_m * np.round(d / length_m)
+            d = minimum_image(placed[:k] - x, length_m)[0]
             if k == 0 or float(np.min(np.einsum("ij,ij->i", d, d))) > reach2:
                 placed[k] = x
                 break
