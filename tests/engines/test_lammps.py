@@ -259,6 +259,17 @@ def test_the_cell_table_is_read_from_fix_print_and_its_absence_is_a_parse_error(
     assert engine._read_cell(tmp_path, wall_impact(), {}) is None
 
 
+def write_pair_dump(workdir, boundary, row):
+    """The contacts dump of step 0 with one row (the pair's ids and its six pair/local
+    values), as the input's ``dump local`` writes it, in a box whose faces are ``boundary``
+    (ff or pp)."""
+    (workdir / CONTACTS_FILE).write_text(
+        f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS {boundary} "
+        f"{boundary} {boundary}\n0 1\n0 1\n0 1\nITEM: ENTRIES c_pair_ids[1] c_pair_ids[2] "
+        "c_pair_local[1] c_pair_local[2] c_pair_local[3] c_pair_local[4] c_pair_local[5] "
+        f"c_pair_local[6]\n{row}\n")
+
+
 def test_a_pair_across_a_face_of_the_periodic_box_gets_its_minimum_image_branch(engine,
                                                                                 tmp_path):
     # sphere 1 near x = 0 touches sphere 2 near x = L through the face: the force on 1 by 2
@@ -266,11 +277,7 @@ def test_a_pair_across_a_face_of_the_periodic_box_gets_its_minimum_image_branch(
     sc = periodic_lattice(GLASS, R, RHO, LATTICE_E_STAR)
     length, delta, f_n = sc.periodic.lengths_m[0], 1e-6, 3.0
     x = {1: R - delta / 2, 2: length - R + delta / 2}
-    (tmp_path / CONTACTS_FILE).write_text(
-        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n"
-        "0 1\nITEM: ENTRIES c_pair_ids[1] c_pair_ids[2] c_pair_local[1] c_pair_local[2] "
-        "c_pair_local[3] c_pair_local[4] c_pair_local[5] c_pair_local[6]\n"
-        f"1 2 {2 * R - delta!r} {f_n} 0.0 0.0 0.0 0.0\n")
+    write_pair_dump(tmp_path, "pp", f"1 2 {2 * R - delta!r} {f_n} 0.0 0.0 0.0 0.0")
     table = [(0, {"id": np.array([1.0, 2.0]), "x": np.array([x[1], x[2]]),
                   "y": np.full(2, R), "z": np.full(2, R)})]
     (tmp_path / CELL_FILE).write_text(f"0 {length!r} {length!r} {length!r} 0 0 0\n")
@@ -313,11 +320,8 @@ def test_a_pair_listed_either_way_gives_the_force_on_the_smaller_id(engine, tmp_
     sc = Scenario("pair", spheres=(sphere(1, (x[1], 0.0, 0.0)), sphere(2, (x[2], 0.0, 0.0))),
                   materials=(GLASS,), contact=ContactLaw(), dt_s=1e-7, duration_s=1e-7)
     tangential_on_a = {1: (0.0, -f_t, 0.0), 2: (0.0, f_t, 0.0)}[a]
-    (tmp_path / CONTACTS_FILE).write_text(
-        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n"
-        "0 1\nITEM: ENTRIES c_pair_ids[1] c_pair_ids[2] c_pair_local[1] c_pair_local[2] "
-        "c_pair_local[3] c_pair_local[4] c_pair_local[5] c_pair_local[6]\n"
-        f"{a} {b} {x[2] - x[1]!r} {f_n} {f_t} {' '.join(map(repr, tangential_on_a))}\n")
+    write_pair_dump(tmp_path, "ff",
+                    f"{a} {b} {x[2] - x[1]!r} {f_n} {f_t} {' '.join(map(repr, tangential_on_a))}")
     table = [(0, {"id": np.array([1.0, 2.0]), "x": np.array([x[1], x[2]]),
                   "y": np.zeros(2), "z": np.zeros(2)})]
     row = engine._read_contacts(tmp_path, sc, table, None).iloc[0]
