@@ -148,10 +148,54 @@ class SweepDeclaration:
 
 
 @dataclass(frozen=True)
+class FigureScore:
+    """How a figure's points are scored against one published curve, as its source scores them
+    (comparisons.published.figure_checks): the normalised L1 error Σ|y − y_ref| / Σ|y_ref| over
+    the engine's points with x in [``x_min``, ``x_max``] (None: open), each paired with the
+    reference point within ``match`` of its x (None: the curve interpolated linearly at x,
+    inside the curve's x range), against ``tolerance``. ``key`` is the check rows' variant,
+    ``figure=<name>`` (a group of runs, not one: it keeps the variant pattern of the contract),
+    ``observable`` their observable (``published:<quantity>``), ``kind`` their reference_kind
+    (``published:<source>``). ``informative``: a curve a correct solver need not meet (the
+    reason says why): its error is shown, never a ``fail``."""
+
+    key: str
+    observable: str
+    kind: str
+    label: str
+    x: tuple[float, ...]
+    y: tuple[float, ...]
+    tolerance: float
+    x_min: float | None = None
+    x_max: float | None = None
+    match: float | None = None
+    informative: bool = False
+    reason: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"key": self.key, "observable": self.observable, "kind": self.kind,
+                "label": self.label, "x": [float(v) for v in self.x],
+                "y": [float(v) for v in self.y], "tolerance": float(self.tolerance),
+                "x_min": self.x_min, "x_max": self.x_max, "match": self.match,
+                "informative": self.informative, "reason": self.reason}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> FigureScore:
+        def optional(key: str) -> float | None:
+            return None if d.get(key) is None else float(d[key])
+
+        return cls(d["key"], d["observable"], d["kind"], d.get("label", ""), _floats(d["x"]),
+                   _floats(d["y"]), float(d["tolerance"]), optional("x_min"),
+                   optional("x_max"), optional("match"), bool(d.get("informative", False)),
+                   d.get("reason", ""))
+
+
+@dataclass(frozen=True)
 class FigureDeclaration:
     """A figure drawn in a paper's axes across the variants that ran (x need not be a
     parameter: Chung & Ooi's incident angle, their normalised X): each engine's points
-    (x, engine, y) and the published curves, with the source in the caption."""
+    (x, engine, y) and the published curves, with the source in the caption; ``scores``: how
+    the points are judged against the published curves (:class:`FigureScore`)."""
 
     key: str
     title: str
@@ -160,14 +204,18 @@ class FigureDeclaration:
     points: tuple[tuple[float, str, float | None], ...]
     curves: tuple[Curve, ...] = ()
     caption: str = ""
+    scores: tuple[FigureScore, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        return {"key": self.key, "title": self.title, "x_label": self.x_label,
-                "y_label": self.y_label,
-                "points": [[_finite_or_none(float(x)), e,
-                            None if y is None else _finite_or_none(float(y))]
-                           for x, e, y in self.points],
-                "curves": [c.to_dict() for c in self.curves], "caption": self.caption}
+        out = {"key": self.key, "title": self.title, "x_label": self.x_label,
+               "y_label": self.y_label,
+               "points": [[_finite_or_none(float(x)), e,
+                           None if y is None else _finite_or_none(float(y))]
+                          for x, e, y in self.points],
+               "curves": [c.to_dict() for c in self.curves], "caption": self.caption}
+        if self.scores:
+            out["scores"] = [s.to_dict() for s in self.scores]
+        return out
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> FigureDeclaration:
@@ -175,7 +223,8 @@ class FigureDeclaration:
                         None if y is None else float(y)) for x, e, y in d.get("points") or ())
         return cls(d["key"], d.get("title", ""), d.get("x_label", ""), d.get("y_label", ""),
                    points, tuple(Curve.from_dict(c) for c in d.get("curves") or ()),
-                   d.get("caption", ""))
+                   d.get("caption", ""),
+                   tuple(FigureScore.from_dict(s) for s in d.get("scores") or ()))
 
 
 @dataclass(frozen=True)

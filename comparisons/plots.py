@@ -22,7 +22,15 @@ from PIL import Image
 from own_solver.loads import piecewise_linear
 
 from .curves import Geometry, focus_geometry, overlap_series
-from .declarations import Curve, FigureDeclaration, Focus, SweepDeclaration, VariantDeclaration
+from .declarations import (
+    Curve,
+    FigureDeclaration,
+    FigureScore,
+    Focus,
+    SweepDeclaration,
+    VariantDeclaration,
+)
+from .published import score_rows
 
 _CYCLE = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 #: How declared curves are drawn, by their style (comparisons.declarations.STYLES).
@@ -335,9 +343,24 @@ def paper_figure(case: str, declared: FigureDeclaration,
         caption += f"; {text}"
     if declared.caption:
         caption += f". {declared.caption}"
+    for score in declared.scores:
+        caption += f". {score_text(case, declared, score, engines)}"
     ax.set(xlabel=declared.x_label, ylabel=declared.y_label, title=f"{case}: {declared.title}")
     ax.legend(fontsize=8)
     return Figure(declared.key, declared.title, caption, to_uri(fig))
+
+
+def score_text(case: str, declared: FigureDeclaration, score: FigureScore,
+               engines: Sequence[str]) -> str:
+    """One sentence of a paper figure's caption: the curve a part of it is scored against
+    and each engine's normalised L1 error and verdict (comparisons.published)."""
+    kind = ", informative" if score.informative else ""
+    rows = score_rows(case, declared.points, score, engines)
+    results = ", ".join(
+        f"{r['engine']} " + (f"{100.0 * r['rel_error']:.2g} %" if r["rel_error"] is not None
+                             else "—") + f" ({r['verdict']})" for r in rows)
+    return (f"Scored against {score.label} (normalised L1 error, tolerance "
+            f"{100.0 * score.tolerance:g} %{kind}): {results}")
 
 
 def sweep_figure(key: str, case: str, param: str, observable: str,

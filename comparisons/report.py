@@ -1,9 +1,10 @@
 """Reports of a results directory: ``report.html``, ``report.md``, ``summary.json``, ``junit.xml``.
 
 :func:`write_reports` is what ``workbench report DIR`` and ``workbench run`` call. It first
-completes the summary with the cross-engine checks (:mod:`comparisons.pairwise`) and the curve
-agreement checks (:mod:`comparisons.curves`) — rows already in the summary with an
-``engine:<name>`` reference are recomputed, never duplicated — then writes each format:
+completes the summary with the cross-engine checks (:mod:`comparisons.pairwise`), the curve
+agreement checks (:mod:`comparisons.curves`) and the checks against published curves
+(:mod:`comparisons.published`) — rows already in the summary with an ``engine:<name>`` or a
+``published:<source>`` reference are recomputed, never duplicated — then writes each format:
 
 * ``summary.json`` — the docs/contracts.md schema, strict RFC 8259: a non-finite number is
 ``null``, an
@@ -31,6 +32,7 @@ from own_solver import strict_json
 from .curves import curve_checks, resolve_run_dir
 from .files import atomic_write_text
 from .pairwise import cross_engine_checks, is_cross_engine
+from .published import figure_checks, is_published
 from .report_html import html_report
 from .report_junit import junit_xml
 from .report_md import markdown
@@ -55,11 +57,13 @@ def relocated(summary: Mapping[str, Any], results_dir: Path, out_dir: Path) -> d
 
 
 def complete_summary(out_dir: Path | None, summary: Mapping[str, Any]) -> dict[str, Any]:
-    """The summary with cross-engine and curve checks added (a new dict; input untouched)."""
+    """The summary with cross-engine, curve and published-curve checks added (a new dict;
+    input untouched; rows of an earlier completion are recomputed, not kept)."""
     full = copy.deepcopy(dict(summary))
-    own = [c for c in full.get("checks", []) if not is_cross_engine(c)]
+    own = [c for c in full.get("checks", []) if not is_cross_engine(c) and not is_published(c)]
     full["checks"] = own
-    full["checks"] = own + cross_engine_checks(full) + curve_checks(full, out_dir)
+    full["checks"] = (own + cross_engine_checks(full) + curve_checks(full, out_dir)
+                      + figure_checks(full))
     full.setdefault("schema_version", 1)
     full.setdefault("runs", [])
     return full

@@ -113,4 +113,24 @@ def test_own_runs_the_chung_ooi_suite_and_meets_every_closed_form(cli, tmp_path,
             assert beta == pytest.approx(-1.0 + x, abs=0.005)
             assert beta == pytest.approx(float(np.interp(x, curve["x"], curve["y"])),
                                          rel=0.10)
-    assert "every engine over the reference curves" in (tmp_path / "report.html").read_text()
+    # every figure scored as Kratos scores it: Test 4 (one score per figure) judged on the
+    # oxide, informative on the alloy; Tests 5, 6 and 8 judged on the sliding part,
+    # informative on the stick part
+    published = {c["variant"]: c for c in summary["checks"]
+                 if c["reference_kind"] == "published:chung-ooi-2011"}
+    assert len(published) == 6 + 2 * 7
+    assert all(c["engine"] == "own" and c["tolerance_kind"] == "rel" for c in published.values())
+    oxide = [c for v, c in published.items() if v.startswith("figure=chung-ooi-test4-3.8e11")]
+    assert len(oxide) == 3 and all(c["verdict"] == "pass" for c in oxide)
+    assert max(c["rel_error"] for c in oxide) < 0.02
+    sliding = [c for v, c in published.items() if v.endswith("-sliding")]
+    assert len(sliding) == 7 and all(c["verdict"] == "pass" for c in sliding), sliding
+    stick = [c for v, c in published.items() if v.endswith("-stick")]
+    assert all(c["verdict"] == "pass" or "informative" in c["reason"] for c in stick)
+    # Test 5's recoil at small ψ₁ is far from the finite-element curve (docs/theory.md)
+    assert published["figure=chung-ooi-test5-2.08e11-normalised_recoil-stick"][
+        "rel_error"] > 0.2
+    measured("worst published error, sliding parts", max(c["rel_error"] for c in sliding), 0.0)
+    html = (tmp_path / "report.html").read_text()
+    assert "every engine over the reference curves" in html
+    assert "Scored against Chung &amp; Ooi 2011: Steel, sliding part ψ₁ ≥ 7" in html

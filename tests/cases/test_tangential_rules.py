@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 from case_runs import run_case
 
+from comparisons.published import normalised_l1_error
 from own_solver import tangential as tr
 from workbench.cases import get_case
 from workbench.cases.published import (
+    TEST4_ANGLE_MATCH_DEG,
     TEST4_ANGLES_DEG,
     TEST4_SPEED_M_S,
     chung_ooi_test4,
-    normalised_l1_error,
 )
 from workbench.engines import get_engine
 from workbench.engines.base import Unsupported
@@ -264,7 +265,8 @@ def test_owns_default_rule_meets_the_published_test4_curves(tmp_path, measured):
         for name in curves:
             values[name].append(r.observed[name])
     for name, curve in curves.items():
-        error = normalised_l1_error(curve, TEST4_ANGLES_DEG, values[name])
+        error = normalised_l1_error(curve.x, curve.y, TEST4_ANGLES_DEG, values[name],
+                                    TEST4_ANGLE_MATCH_DEG)
         measured(f"Test 4 {name}: normalised L1 error", error, 0.0)
         assert error < curve.tolerance, name
         if name != "rebound_angle_deg":

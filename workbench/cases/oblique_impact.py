@@ -33,7 +33,7 @@ from typing import Any
 
 from comparisons import observables as obs
 from comparisons.checks import Reference
-from comparisons.declarations import Curve, FigureDeclaration, Notes
+from comparisons.declarations import Curve, FigureDeclaration, FigureScore, Notes
 from own_solver.materials import sphere_inertia
 from own_solver.tangential import DEFAULT_RULE
 
@@ -63,9 +63,15 @@ from .base import (
 from .elastic_impact import POST_CONTACT, PRE_CONTACT, impact_observables, normal_series
 from .published import (
     CHUNG_OOI_BLOCKS,
+    CHUNG_OOI_KIND,
     CHUNG_OOI_MATERIALS,
+    CHUNG_OOI_SCORED_BLOCKS,
     CHUNG_OOI_SETUPS,
+    CHUNG_OOI_STICK_REASONS,
+    KRATOS_PASS_MARK,
+    TEST4_ANGLE_MATCH_DEG,
     TEST4_SPEED_M_S,
+    chung_ooi_test4,
     published_blocks,
 )
 
@@ -164,6 +170,49 @@ def sliding_impact(normal_velocity_m_s: float, tangential_velocity_m_s: float,
     after = (v_t - radius_m * omega if contact_velocity_m_s is None
              else v_c - s * lock)
     return SlidingImpact(ratio, v_t, omega, after)
+
+
+def _paper_scores(test: int, k: int, quantity: str, key: str,
+                  blocks: Mapping[str, tuple[Any, Any]]) -> tuple[FigureScore, ...]:
+    """How the figure of ``quantity`` of Test ``test`` on material ``k`` is scored against the
+    published curves (comparisons.published), as Kratos scores it: Test 4 on aluminium oxide
+    against the ``_ref`` curve with Kratos's tolerances (the alloy's curve informative, at its
+    older 10 % mark); Tests 5, 6 and 8 on their sliding parts against the material's curve at
+    10 %, and their stick parts informative (published.CHUNG_OOI_STICK_REASONS)."""
+    observable = f"published:{quantity}"
+
+    def score(suffix, label, curve, tolerance, **kw):
+        x, y = curve
+        return FigureScore(f"figure={key}{suffix}", observable, CHUNG_OOI_KIND,
+                           f"Chung & Ooi 2011: {label}", tuple(float(v) for v in x),
+                           tuple(float(v) for v in y), tolerance, **kw)
+
+    if test == 4:
+        if k == 0:
+            ref = chung_ooi_test4()[quantity]
+            return (score("", "Test 4, aluminium oxide (Kratos's _ref curve)",
+                          (ref.x, ref.y), ref.tolerance, match=TEST4_ANGLE_MATCH_DEG),)
+        # the alloy's curve ("Alloy" in one file, "Al. alloy" in the others)
+        name = next(n for n in CHUNG_OOI_BLOCKS[4, 1] if n in blocks)
+        return (score("", name, blocks[name], KRATOS_PASS_MARK, match=TEST4_ANGLE_MATCH_DEG,
+                      informative=True, reason="Kratos scores Test 4 on the aluminium-oxide "
+                      "curve only"),)
+    sliding, stick = CHUNG_OOI_SCORED_BLOCKS[test, k]
+    if test == 5:
+        # the contact point slides throughout for ψ₁ ≥ 3.5 (1 + e): the ψ₁ = 1 impact's
+        # sliding ratio is 1/(3.5 (1 + e))
+        boundary = 1.0 / sliding_impact(1.0, 1.0, 0.0, 1.0, 1.0,
+                                        CHUNG_OOI_SETUPS[5]["restitution"]).sliding_ratio
+        parts = (dict(x_min=boundary), dict(x_max=math.nextafter(boundary, -math.inf)))
+        texts = (f"sliding part ψ₁ ≥ {boundary:g}", f"stick part ψ₁ < {boundary:g}")
+    else:
+        # X ≤ 1: the back-spin is not reversed before the contact ends
+        parts = (dict(x_max=1.0), dict(x_min=math.nextafter(1.0, math.inf)))
+        texts = ("sliding part X ≤ 1", "stick part X > 1")
+    return (score("-sliding", f"{sliding}, {texts[0]}", blocks[sliding], KRATOS_PASS_MARK,
+                  **parts[0]),
+            score("-stick", f"{stick}, {texts[1]}", blocks[stick], KRATOS_PASS_MARK,
+                  **parts[1], informative=True, reason=CHUNG_OOI_STICK_REASONS[test]))
 
 
 def _component(x: float) -> str:
@@ -444,20 +493,22 @@ class ObliqueImpact(Case):
                     continue
                 modulus = CHUNG_OOI_MATERIALS[test][k][1]
                 for file, quantity, y_label, sign in graphs:
-                    blocks = published_blocks(file)
+                    blocks = {name: (x, sign * y) for name, (x, y)
+                              in published_blocks(file).items()}
                     curves = tuple(
                         Curve("paper", f"Chung & Ooi 2011: {name}", tuple(blocks[name][0]),
-                              tuple(sign * blocks[name][1]), style="published")
+                              tuple(blocks[name][1]), style="published")
                         for name in CHUNG_OOI_BLOCKS[test, k] if name in blocks)
                     points = tuple((self._paper_x(test, p), r["engine"],
                                     self._paper_y(quantity, p, r.get("observables") or {}))
                                    for r, p in members)
+                    key = f"chung-ooi-test{test}-{modulus:g}-{quantity}".replace("+", "")
                     out.append(FigureDeclaration(
-                        f"chung-ooi-test{test}-{modulus:g}-{quantity}".replace("+", ""),
-                        f"Chung & Ooi Test {test} (E = {modulus:g} Pa): {y_label}", x_label,
-                        y_label, points, curves,
+                        key, f"Chung & Ooi Test {test} (E = {modulus:g} Pa): {y_label}",
+                        x_label, y_label, points, curves,
                         "published curves digitised by Kratos "
-                        "(workbench/cases/data/chung_ooi_2011)"))
+                        "(workbench/cases/data/chung_ooi_2011)",
+                        _paper_scores(test, k, quantity, key, blocks)))
         return out
 
     def tolerance_for(self, observable, params):

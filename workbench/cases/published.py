@@ -5,7 +5,8 @@ Chung & Ooi (2011) (``data/chung_ooi_2011/README.md``), as digitised by Kratos: 
 tangential restitution, rebound spin and rebound angle against the incident angle (the
 ``_ref`` curves, in the sign convention of the ``oblique_impact`` case: :func:`chung_ooi_test4`)
 and every block of the figures of Tests 4, 5, 6 and 8 (:func:`published_blocks`, the file's own
-signs).
+signs); which curve each figure is scored against, and with what pass mark
+(``oblique_impact.paper_figures`` declares the scores; comparisons.published computes them).
 """
 
 from __future__ import annotations
@@ -69,6 +70,30 @@ TEST4_TOLERANCES = {"tangential_restitution": 0.016, "rebound_angular_velocity_r
                     "rebound_angle_deg": 0.025}
 #: points are paired with a run when their angles agree within this (deg), as in Kratos
 TEST4_ANGLE_MATCH_DEG = 0.5
+#: Kratos's pass mark on the same error for the sliding parts of Tests 5, 6 and 8 (and, in its
+#: older nightly benchmark, for Test 4)
+KRATOS_PASS_MARK = 0.10
+#: the reference_kind of the check rows against these curves (comparisons.published)
+CHUNG_OOI_KIND = "published:chung-ooi-2011"
+#: the blocks the figures of Tests 5, 6 and 8 are scored against, per (test, material index):
+#: (the sliding part's, the stick part's). Kratos scores the sliding parts, against the
+#: material's curve; the stick part is scored as informative, against the finite-element
+#: solution where the paper has one (Test 5)
+CHUNG_OOI_SCORED_BLOCKS = {
+    (5, 0): ("Steel", "FEM"), (5, 1): ("Polyethylene", "FEM"),
+    (6, 0): ("Al. alloy", "Al. alloy"), (6, 1): ("Nylon", "Nylon"),
+    (8, 0): ("Two spheres impact (case A)", "Two spheres impact (case A)"),
+}
+#: why the stick parts are informative (docs/theory.md#the-stick-regime-of-chung-and-ooi)
+CHUNG_OOI_STICK_REASONS = {
+    5: "the paper's finite-element solution slips over part of the contact area "
+       "(Mindlin–Deresiewicz micro-slip), which no engine here models; a no-slip spring with a "
+       "Coulomb cap recoils differently at small ψ₁",
+    6: "no no-slip Mindlin rule gives the paper's reversal for X > 1 (its tangential law and "
+       "damping are not stated); Kratos scores the sliding part only",
+    8: "no no-slip Mindlin rule gives the paper's reversal for X > 1 (its tangential law and "
+       "damping are not stated); Kratos scores the sliding part only",
+}
 _TEST4_FILES = {"tangential_restitution": ("benchmark4_graph1_ref.dat", 1.0),
                 # Kratos's axes give the file's ω′ the opposite sign of the case's
                 "rebound_angular_velocity_rad_s": ("benchmark4_graph2_ref.dat", -1.0),
@@ -118,19 +143,3 @@ def published_blocks(name: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
             blocks[current].append((x, y))
     return {k: (np.array([p[0] for p in v]), np.array([p[1] for p in v]))
             for k, v in blocks.items() if v}
-
-
-def normalised_l1_error(curve: PublishedCurve, x, y, match=TEST4_ANGLE_MATCH_DEG) -> float:
-    """Σ|ref − y| / Σ|ref| over the curve's points that have a run within ``match`` of their x
-    (Kratos's ComputeRelativeError); NaN if none has."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    ref, got = [], []
-    for xr, yr in zip(curve.x, curve.y, strict=True):
-        near = np.flatnonzero(np.abs(x - xr) <= match)
-        if near.size:
-            ref.append(yr)
-            got.append(y[near[np.argmin(np.abs(x[near] - xr))]])
-    if not ref:
-        return float("nan")
-    ref_a = np.array(ref)
-    return float(np.abs(ref_a - np.array(got)).sum() / np.abs(ref_a).sum())

@@ -1,0 +1,115 @@
+"""Scores against published curves: Kratos's normalised L1 error, its two pairings, and the
+check rows a figure's scores give (comparisons.published)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from comparisons.checks import CHECK_FIELDS
+from comparisons.declarations import (
+    CaseDeclaration,
+    FigureDeclaration,
+    FigureScore,
+    Notes,
+)
+from comparisons.published import figure_checks, normalised_l1_error, paired_points
+from comparisons.report import complete_summary
+
+REF_X = (0.0, 1.0, 2.0, 3.0, 4.0)
+REF_Y = (1.0, 2.0, 3.0, 4.0, 5.0)
+
+
+def test_points_off_by_a_tenth_everywhere_have_the_error_of_its_share_of_the_sum():
+    x = np.array(REF_X)
+    error = normalised_l1_error(REF_X, REF_Y, x, np.array(REF_Y) + 0.1)
+    assert error == pytest.approx(0.5 / 15.0, rel=1e-12)
+
+
+def test_interpolation_pairs_points_inside_the_curve_and_only_those():
+    got, ref = paired_points(REF_X, REF_Y, [0.5, 3.25, 4.5, -1.0], [0.0, 0.0, 9.0, 9.0])
+    assert ref.tolist() == [1.5, 4.25]  # the curve is linear: interpolation is exact
+    assert got.tolist() == [0.0, 0.0]
+
+
+def test_matching_pairs_each_reference_point_with_the_nearest_point_within_reach():
+    # Kratos's pairing: 1.1 and 1.3 are both within 0.5 of 1.0, the nearer one is taken; 2.7
+    # is 0.3 from 3.0; nothing is near 0, 2 or 4
+    got, ref = paired_points(REF_X, REF_Y, [1.1, 1.3, 2.7], [7.0, 8.0, 9.0], match=0.35)
+    assert ref.tolist() == [2.0, 4.0] and got.tolist() == [7.0, 9.0]
+
+
+def test_nothing_paired_is_not_a_number():
+    assert math.isnan(normalised_l1_error(REF_X, REF_Y, [10.0], [1.0]))
+
+
+def _summary(scores, points):
+    figure = FigureDeclaration("fig", "a figure", "x", "y", tuple(points), (), "", tuple(scores))
+    case = CaseDeclaration("elastic_impact", "", Notes("p"), (), (), (figure,), ())
+    return {"schema_version": 1, "runs": [], "checks": [], "cases": [case.to_dict()]}
+
+
+def _score(**kw):
+    base = dict(key="figure=fig-part", observable="published:y", kind="published:paper-2011",
+                label="the paper's curve", x=REF_X, y=REF_Y, tolerance=0.05)
+    return FigureScore(**{**base, **kw})
+
+
+def test_each_engine_gets_a_row_judged_on_the_normalised_l1_error_of_its_part():
+    exact = [(x, "own", y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    off = [(x, "lammps", 1.1 * y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    # the part x >= 2 only: a point at x = 0 far off the curve does not count
+    stray = [(0.0, "lammps", 100.0)]
+    rows = figure_checks(_summary([_score(x_min=2.0)], exact + off + stray))
+    by = {r["engine"]: r for r in rows}
+    assert set(by) == {"own", "lammps"}
+    assert all(list(r) == list(CHECK_FIELDS) for r in rows)
+    assert by["own"]["verdict"] == "pass" and by["own"]["rel_error"] == 0.0
+    lammps = by["lammps"]
+    assert lammps["rel_error"] == pytest.approx(0.1, rel=1e-12)  # 1.2 / 12 over x = 2, 3, 4
+    assert lammps["reference"] == pytest.approx(12.0) and lammps["value"] == pytest.approx(13.2)
+    assert lammps["abs_error"] == pytest.approx(1.2)
+    assert lammps["verdict"] == "fail" and "0.1" in lammps["reason"]
+    assert lammps["reference_kind"] == "published:paper-2011"
+    assert (lammps["variant"], lammps["observable"]) == ("figure=fig-part", "published:y")
+
+
+def test_an_informative_curve_shows_its_error_but_never_fails():
+    off = [(x, "yade", 2.0 * y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    (row,) = figure_checks(_summary([_score(informative=True, reason="micro-slip")], off))
+    assert row["verdict"] == "not-comparable"
+    assert row["rel_error"] == pytest.approx(1.0)
+    assert "informative" in row["reason"] and "micro-slip" in row["reason"]
+
+
+def test_a_part_with_one_point_is_not_comparable():
+    (row,) = figure_checks(_summary([_score(x_min=3.5)], [(4.0, "own", 5.0), (1.0, "own", 2.0)]))
+    assert row["verdict"] == "not-comparable" and "1 of its points" in row["reason"]
+
+
+def test_completing_a_completed_summary_recomputes_the_rows_instead_of_doubling_them():
+    points = [(x, "own", 1.01 * y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    once = complete_summary(None, _summary([_score()], points))
+    twice = complete_summary(None, once)
+    published = [c for c in twice["checks"] if c["reference_kind"].startswith("published:")]
+    assert len(published) == 1 and published[0]["verdict"] == "pass"
+
+
+def test_a_score_survives_the_summary_round_trip():
+    score = _score(x_max=2.5, match=0.2, informative=True, reason="why")
+    figure = FigureDeclaration("fig", "t", "x", "y", ((1.0, "own", 2.0),), (), "c", (score,))
+    assert FigureDeclaration.from_dict(figure.to_dict()) == figure
+
+
+def test_a_completed_summary_with_scores_meets_the_schema():
+    pytest.importorskip("jsonschema", reason="jsonschema is a test dependency")
+    from comparisons.report import strict
+    from comparisons.schema import validate_summary
+
+    points = [(x, "own", 1.2 * y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    full = complete_summary(None, _summary([_score(x_max=3.0), _score(
+        key="figure=fig-rest", x_min=3.0, informative=True, reason="why")], points))
+    assert [c["verdict"] for c in full["checks"]] == ["fail", "not-comparable"]
+    validate_summary(strict(full))
