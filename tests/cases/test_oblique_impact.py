@@ -229,3 +229,34 @@ def test_every_engine_meets_the_impulse_solution_with_a_partner_of_its_own(cli, 
     spin = [c for c in theory if c["observable"] == "rebound_angular_velocity_rad_s"]
     assert len(spin) == 4 and all(c["verdict"] == "pass" for c in spin)
     assert all(c["verdict"] in ("pass", "not-comparable") for c in theory)
+
+
+def test_a_chung_ooi_figure_takes_each_engine_with_the_papers_input_only():
+    """Test 4 runs at two angles on own and LIGGGHTS, plus own emulating LIGGGHTS's rule and a
+    naive LIGGGHTS run at one of them: the figures (and their scores) hold one point per engine
+    and angle, the native faithful ones."""
+    from workbench.cases.published import CHUNG_OOI_MATERIALS, TEST4_SPEED_M_S
+
+    _, modulus, poisson, density = CHUNG_OOI_MATERIALS[4][0]
+
+    def run(engine, angle, y, **extra):
+        theta = math.radians(angle)
+        params = {"radius_m": 0.0025, "friction": 0.092, "restitution": 0.98,
+                  "youngs_modulus_Pa": modulus, "poisson_ratio": poisson,
+                  "density_kg_m3": density, "wall_poisson_ratio": poisson,
+                  "normal_velocity_m_s": TEST4_SPEED_M_S * math.cos(theta),
+                  "tangential_velocity_m_s": TEST4_SPEED_M_S * math.sin(theta), **extra}
+        return {"engine": engine, "params": params,
+                "observables": {"tangential_restitution": y}}
+
+    runs = [run("own", 30.0, 0.68), run("own", 40.0, 0.78), run("liggghts", 30.0, 0.68),
+            run("liggghts", 40.0, 0.78), run("own", 30.0, 0.1, tangential_rule="liggghts"),
+            run("liggghts", 30.0, 0.1, translation="naive")]
+    figures = {f.key: f for f in CASE.paper_figures(runs)}
+    figure = figures[f"chung-ooi-test4-{modulus:g}-tangential_restitution".replace("+", "")]
+    assert sorted((round(x), e, y) for x, e, y in figure.points) == [
+        (30, "liggghts", 0.68), (30, "own", 0.68), (40, "liggghts", 0.78), (40, "own", 0.78)]
+    (score,) = figure.scores
+    assert (score.kind, score.observable) == ("published:chung-ooi-2011",
+                                              "published:tangential_restitution")
+    assert score.match == 0.5 and not score.informative

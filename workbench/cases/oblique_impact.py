@@ -475,9 +475,13 @@ class ObliqueImpact(Case):
     def paper_figures(self, runs):
         """Chung & Ooi's figures of Tests 4, 5, 6 and 8 (``PAPER_FIGURES``) for each group of
         runs with that test's set-up on one of its materials: every engine's points over the
-        published curves."""
+        published curves, each engine with the paper's input (its own tangential rule and
+        history, the faithful translation: a run emulating another engine's rule, or a pitfall
+        demonstration, is not that engine's point)."""
         out = []
-        resolved = [(r, self.resolve(r["params"])) for r in runs]
+        resolved = [(r, p) for r, p in ((r, self.resolve(r["params"])) for r in runs)
+                    if (p["tangential_rule"], p["tangential_history"], p["translation"])
+                    == ("native", "native", "faithful")]
         for test, (x_label, graphs) in PAPER_FIGURES.items():
             materials = {m[1:]: k for k, m in enumerate(CHUNG_OOI_MATERIALS[test])
                          if (test, k) in CHUNG_OOI_BLOCKS}
