@@ -148,6 +148,14 @@ def compare(value: float, reference: Reference, tolerance: Tolerance
     return abs_error, rel_error, "fail", why
 
 
+def informative(reason: str, why: str = "") -> tuple[str, str]:
+    """(verdict, reason) of a value beyond an informative reference's tolerance (a reference a
+    correct solver need not meet): ``not-comparable``, the failure's ``reason`` kept and ``why``
+    the reference is informative added."""
+    return "not-comparable", (f"informative reference, not a pass/fail criterion: {reason}"
+                              + (f" ({why})" if why else ""))
+
+
 def make_check(*, case: str, variant: str, engine: str, observable: str, value: float | None,
                reference: Reference, tolerance: Tolerance,
                not_comparable_reason: str = "", not_measured_reason: str = "") -> Check:
@@ -158,9 +166,7 @@ def make_check(*, case: str, variant: str, engine: str, observable: str, value: 
     if not_comparable_reason and verdict in ("pass", "fail"):
         verdict, reason = "not-comparable", not_comparable_reason
     elif reference.informative and verdict == "fail" and _is_finite(value):
-        verdict = "not-comparable"
-        reason = f"informative reference, not a pass/fail criterion: {reason}" + (
-            f" ({reference.reason})" if reference.reason else "")
+        verdict, reason = informative(reason, reference.reason)
     elif verdict == "fail" and not _is_finite(value) and not_measured_reason:
         reason = f"not measured: {not_measured_reason}"
     return Check(case=case, variant=variant, engine=engine, observable=observable,

@@ -147,6 +147,11 @@ class SweepDeclaration:
                    d["y_label"], tuple(Curve.from_dict(c) for c in d.get("curves") or ()))
 
 
+#: the variant of a figure score's check rows: ``figure=<name>``, a group of runs, in the
+#: contract's ``key=value`` variant pattern
+SCORE_VARIANT_PREFIX = "figure="
+
+
 @dataclass(frozen=True)
 class FigureScore:
     """How a figure's points are scored against one published curve, as its source scores them
@@ -154,7 +159,7 @@ class FigureScore:
     the engine's points with x in [``x_min``, ``x_max``] (None: open), each paired with the
     reference point within ``match`` of its x (None: the curve interpolated linearly at x,
     inside the curve's x range), against ``tolerance``. ``key`` is the check rows' variant,
-    ``figure=<name>`` (a group of runs, not one: it keeps the variant pattern of the contract),
+    ``figure=<name>`` (:data:`SCORE_VARIANT_PREFIX`: a group of runs, not one),
     ``observable`` their observable (``published:<quantity>``), ``kind`` their reference_kind
     (``published:<source>``). ``informative``: a curve a correct solver need not meet (the
     reason says why): its error is shown, never a ``fail``."""
@@ -172,20 +177,35 @@ class FigureScore:
     informative: bool = False
     reason: str = ""
 
+    def __post_init__(self) -> None:
+        for name, prefix in (("key", SCORE_VARIANT_PREFIX), ("observable", "published:"),
+                             ("kind", "published:")):
+            if not str(getattr(self, name)).startswith(prefix):
+                raise ValueError(f"a figure score's {name} starts with {prefix!r}, "
+                                 f"got {getattr(self, name)!r}")
+        if len(self.x) != len(self.y):
+            raise ValueError(f"a figure score's curve has {len(self.x)} x and {len(self.y)} y")
+        if not (math.isfinite(self.tolerance) and self.tolerance >= 0.0):
+            raise ValueError(f"a figure score's tolerance is a finite number >= 0, "
+                             f"got {self.tolerance!r}")
+
     def to_dict(self) -> dict[str, Any]:
         return {"key": self.key, "observable": self.observable, "kind": self.kind,
-                "label": self.label, "x": [float(v) for v in self.x],
-                "y": [float(v) for v in self.y], "tolerance": float(self.tolerance),
-                "x_min": self.x_min, "x_max": self.x_max, "match": self.match,
-                "informative": self.informative, "reason": self.reason}
+                "label": self.label, "x": [_finite_or_none(float(v)) for v in self.x],
+                "y": [_finite_or_none(float(v)) for v in self.y],
+                "tolerance": float(self.tolerance), "x_min": self.x_min, "x_max": self.x_max,
+                "match": self.match, "informative": self.informative, "reason": self.reason}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> FigureScore:
         def optional(key: str) -> float | None:
             return None if d.get(key) is None else float(d[key])
 
-        return cls(d["key"], d["observable"], d["kind"], d.get("label", ""), _floats(d["x"]),
-                   _floats(d["y"]), float(d["tolerance"]), optional("x_min"),
+        def values(key: str) -> tuple[float, ...]:
+            return tuple(math.nan if v is None else float(v) for v in d[key])
+
+        return cls(d["key"], d["observable"], d["kind"], d.get("label", ""), values("x"),
+                   values("y"), float(d["tolerance"]), optional("x_min"),
                    optional("x_max"), optional("match"), bool(d.get("informative", False)),
                    d.get("reason", ""))
 

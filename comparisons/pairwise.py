@@ -46,6 +46,8 @@ NO_THEORY_KIND = "theory:none"
 THEORY_KINDS = ("theory", NO_THEORY_KIND)
 
 ENGINE_PREFIX = "engine:"
+#: the reference_kind of a check against a published curve (comparisons.published)
+PUBLISHED_PREFIX = "published:"
 
 
 def check_row(**fields: Any) -> dict[str, Any]:

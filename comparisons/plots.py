@@ -30,7 +30,7 @@ from .declarations import (
     SweepDeclaration,
     VariantDeclaration,
 )
-from .published import score_rows
+from .published import figure_engines, score_rows
 
 _CYCLE = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 #: How declared curves are drawn, by their style (comparisons.declarations.STYLES).
@@ -328,7 +328,7 @@ def paper_figure(case: str, declared: FigureDeclaration,
                  styles: Mapping[str, tuple[str, str]] | None = None) -> Figure | None:
     """A figure in a paper's axes (:class:`~comparisons.declarations.FigureDeclaration`):
     every engine's points over the published curves."""
-    engines = list(dict.fromkeys(e for _, e, _ in declared.points))
+    engines = figure_engines(declared)
     if not engines:
         return None
     fig, ax = new_figure()
@@ -344,18 +344,18 @@ def paper_figure(case: str, declared: FigureDeclaration,
     if declared.caption:
         caption += f". {declared.caption}"
     for score in declared.scores:
-        caption += f". {score_text(case, declared, score, engines)}"
+        caption += f". {score_text(case, declared, score)}"
     ax.set(xlabel=declared.x_label, ylabel=declared.y_label, title=f"{case}: {declared.title}")
     ax.legend(fontsize=8)
     return Figure(declared.key, declared.title, caption, to_uri(fig))
 
 
-def score_text(case: str, declared: FigureDeclaration, score: FigureScore,
-               engines: Sequence[str]) -> str:
+def score_text(case: str, declared: FigureDeclaration, score: FigureScore) -> str:
     """One sentence of a paper figure's caption: the curve a part of it is scored against
-    and each engine's normalised L1 error and verdict (comparisons.published)."""
+    and each engine's normalised L1 error and verdict (the rows comparisons.published gives the
+    summary)."""
     kind = ", informative" if score.informative else ""
-    rows = score_rows(case, declared.points, score, engines)
+    rows = score_rows(case, declared, score)
     results = ", ".join(
         f"{r['engine']} " + (f"{100.0 * r['rel_error']:.2g} %" if r["rel_error"] is not None
                              else "—") + f" ({r['verdict']})" for r in rows)

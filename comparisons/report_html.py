@@ -33,11 +33,12 @@ from typing import Any
 import jinja2
 
 from . import plots
-from .accuracy import Agreement, Error, accuracy_rows, agreement_rows, worse_than_default
+from .accuracy import Agreement, Error, accuracy_rows, agreement_rows, grade, worse_than_default
 from .curves import read_scenario, read_table, resolve_run_dir
 from .declarations import CaseDeclaration, Notes, declarations_of, find_sweeps, sweep_labels
 from .pairwise import finite_number
 from .pitfalls import pitfall_groups, pitfall_rows, pitfalls_lead
+from .published import published_table
 from .scene3d import render_scenes
 from .summary_view import (
     NOT_JUDGED,
@@ -137,6 +138,26 @@ def _accuracy_view(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
                          "note": a.note or ("" if a.worst else "—")} for a in row.engines],
             "spread": _default_and_worst(row.spread_default, row.spread,
                                          row.spread_variants)})
+    return out
+
+
+def _published_view(summary: Mapping[str, Any], engines: Sequence[str]
+                    ) -> list[dict[str, Any]]:
+    """The accuracy section's table of the published-curve scores (comparisons.published):
+    per score each engine's normalised L1 error, graded against its tolerance, and verdict."""
+    out = []
+    for entry in published_table(summary):
+        cells = []
+        for e in engines:
+            c = entry["rows"].get(e)
+            error = None if c is None else finite_number(c.get("rel_error"))
+            cells.append(None if c is None else {
+                "text": "—" if error is None else fmt_rel(error), "grade": grade(c),
+                "verdict": c["verdict"], "reason": c.get("reason") or ""})
+        out.append({"case": entry["case"], "key": entry["key"].split("=", 1)[-1],
+                    "observable": entry["observable"], "label": entry["label"],
+                    "tolerance": fmt_rel(entry["tolerance"]),
+                    "informative": entry["informative"], "cells": cells})
     return out
 
 
@@ -256,7 +277,9 @@ def html_report(summary: Mapping[str, Any], out_dir: Path, *, use_pyvista: bool 
     for case in case_names:
         runs = [r for r in summary["runs"] if r["case"] == case]
         checks = [c for c in summary["checks"] if c["case"] == case]
-        variants = ordered([r["variant"] for r in runs] + [c["variant"] for c in checks])
+        # a published score's rows name a figure (a group of runs), not a variant
+        variants = ordered([r["variant"] for r in runs]
+                           + [c["variant"] for c in checks if check_family(c) != "published"])
         rep = "default" if "default" in variants else (variants[0] if variants else "—")
         rep_run = next((r for r in runs if r["variant"] == rep), runs[0] if runs else None)
         declared = declarations.get(case)
@@ -308,6 +331,16 @@ def html_report(summary: Mapping[str, Any], out_dir: Path, *, use_pyvista: bool 
                              "counts_text": counts_text(cnt), "open": True,
                              **_split([_check_view(c) for c in theory_rows],
                                       lambda r: r["verdict"])})
+        published_rows = table_order(c for c in checks if check_family(c) == "published")
+        if published_rows:
+            cnt = verdict_counts(published_rows)
+            families.append({"key": "published", "title": "Against published curves (a "
+                             "figure's runs: value Σ|y|, reference Σ|y_ref|, the normalised L1 "
+                             "error decides)", "kind": "checks",
+                             "counts_text": counts_text(cnt),
+                             "open": bool(cnt["fail"] or cnt["error"]),
+                             **_split([_check_view(c) for c in published_rows],
+                                      lambda r: r["verdict"])})
         for key, title in (("engine", "Between engines: each engine's value and the largest "
                                       "relative difference of any two"),
                            ("curve", "Curve agreement between engines: the largest L2 error "
@@ -358,6 +391,7 @@ def html_report(summary: Mapping[str, Any], out_dir: Path, *, use_pyvista: bool 
         css=_template_text("report.css"), engines=engines, n_runs=len(summary["runs"]),
         n_checks=len(summary["checks"]), total_text=counts_text(total),
         written=time.strftime("%Y-%m-%d %H:%M:%S"), accuracy=_accuracy_view(summary),
+        published=_published_view(summary, engines),
         pitfalls=pitfall_groups(pitfall_table), pitfalls_lead=pitfalls_lead(pitfall_table),
         matrix_rows=matrix_rows, pairs=["–".join(pr) for pr in pairs], cases=cases,
         problems=problems, check_table=tables.check_table, family_tables=tables.family,

@@ -11,7 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from .accuracy import AccuracyRow, Error, accuracy_rows, worse_than_default
+from .pairwise import finite_number
 from .pitfalls import pitfall_rows, pitfalls_markdown
+from .published import published_table
 from .summary_view import (
     NOT_JUDGED,
     Cell,
@@ -74,6 +76,14 @@ def _accuracy_cells(row: AccuracyRow) -> list[str]:
     return [row.case, row.observable, tol, *cells, "; ".join(p for p in spread if p) or "—"]
 
 
+def _published_cell(check: Mapping[str, Any] | None) -> str:
+    if check is None:
+        return "—"
+    error = finite_number(check.get("rel_error"))
+    mark = {"pass": "✓", "fail": "✗"}.get(check["verdict"], check["verdict"])
+    return f"{'—' if error is None else fmt_rel(error)} {mark}"
+
+
 def _cell_text(cell: Cell | None) -> str:
     if cell is None:
         return "—"
@@ -96,6 +106,19 @@ def markdown(summary: Mapping[str, Any], out_dir: Path) -> str:
              "demonstrations are not counted.", ""]
     lines += _md_table(["case", "observable", "tolerance", *engines, "spread between engines"],
                        [_accuracy_cells(row) for row in accuracy_rows(summary)])
+    published = published_table(summary)
+    if published:
+        lines += ["", '<a id="published"></a>', "", "### Against published curves", "",
+                  "Each engine's points of a paper's figure against the published curve, scored "
+                  "as the source scores them: the normalised L1 error Σ|y − y_ref| / Σ|y_ref| "
+                  "against the source's tolerance. An informative curve is one a correct solver "
+                  "need not meet: it never fails.", ""]
+        lines += _md_table(["case", "figure", "curve", "tolerance", *engines],
+                           [[p["case"], p["key"].split("=", 1)[-1], p["label"]
+                             + (" (informative)" if p["informative"] else ""),
+                             fmt_rel(p["tolerance"]),
+                             *[_published_cell(p["rows"].get(e)) for e in engines]]
+                            for p in published])
     pitfalls = pitfalls_markdown(pitfall_rows(summary))
     if pitfalls:
         lines += ["", '<a id="pitfalls"></a>', "", pitfalls.rstrip("\n")]

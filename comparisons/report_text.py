@@ -89,7 +89,7 @@ def _error_text(c: Mapping[str, Any]) -> str | None:
         text = None if err is None else f"abs error {fmt_num(err, 4)}"
     else:
         err = c.get("rel_error")
-        label = "L2 error" if family == "curve" else "rel error"
+        label = {"curve": "L2 error", "published": "L1 error"}.get(family, "rel error")
         text = None if err is None else f"{label} {fmt_rel(err)}"
     return None if text is None else f"{text} > tolerance {fmt_tol(c)}"
 
@@ -108,13 +108,14 @@ def failure_lines(summary: Mapping[str, Any]) -> list[str]:
     for (case, variant, engine, observable), rows in groups.items():
         by_text: dict[tuple[str, str], list[str]] = {}
         for c in rows:
-            curve = check_family(c) == "curve"
-            # a curve row's value and reference are the curves' peaks, not what was judged
+            curve = check_family(c) in ("curve", "published")
+            # a curve row's value and reference are the curves' peaks (a published score's,
+            # their sums), not what was judged
             ref = "" if curve or c.get("reference") is None else f" {fmt_num(c['reference'])}"
             detail = _error_text(c) or " ".join(str(c.get("reason") or "failed").split())
             by_text.setdefault((ref, detail), []).append(str(c["reference_kind"]))
         value = rows[0].get("value")
-        shown = "" if check_family(rows[0]) == "curve" or value is None \
+        shown = "" if check_family(rows[0]) in ("curve", "published") or value is None \
             else f" = {fmt_num(value)}"
         against = "; ".join(f"vs {', '.join(kinds)}{ref}: {detail}"
                             for (ref, detail), kinds in by_text.items())

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .curves import resolve_run_dir
-from .pairwise import ENGINE_PREFIX, is_cross_engine
+from .pairwise import ENGINE_PREFIX, PUBLISHED_PREFIX, is_cross_engine
 
 VERDICTS = ("pass", "fail", "error", "not-comparable", "unsupported")
 #: Severity for colouring a cell by its worst verdict.
@@ -89,8 +89,12 @@ def worst(counts: Mapping[str, int]) -> str | None:
 
 
 def check_family(check: Mapping[str, Any]) -> str:
+    """``theory`` (a run against its case's reference), ``engine`` and ``curve`` (between
+    engines) or ``published`` (a figure's runs against a published curve)."""
     if str(check["observable"]).startswith("curve:"):
         return "curve"
+    if str(check.get("reference_kind") or "").startswith(PUBLISHED_PREFIX):
+        return "published"
     return "engine" if is_cross_engine(check) else "theory"
 
 
@@ -174,7 +178,7 @@ def pair_groups(checks: Iterable[Mapping[str, Any]], engines: Sequence[str]
     pair is one comparison."""
     groups: dict[tuple[str, str, str, tuple[str, str]], list[Mapping[str, Any]]] = {}
     for c in checks:
-        if check_family(c) != "theory":
+        if check_family(c) in ("engine", "curve"):
             groups.setdefault((c["case"], c["variant"], c["observable"],
                                engine_pair(c, engines)), []).append(c)
     return groups

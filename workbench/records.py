@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from comparisons.checks import stability_check, status_checks
+from comparisons.published import is_published
 from own_solver import strict_json
 
 from . import __version__
@@ -118,8 +119,11 @@ def write_summary(out_dir: Path, summary: dict[str, Any]) -> Path:
 def exit_status(summary: dict[str, Any], specs: Sequence[RunSpec]) -> int:
     """3 some run errored, timed out, was interrupted or went unstable unexpectedly;
     1 some check failed; 0 otherwise — over the runs of ``specs`` (the command just run; runs
-    of earlier commands kept in the same folder are reported, not counted)."""
+    of earlier commands kept in the same folder are reported, not counted). A published-curve
+    score judges a figure's group of runs (its variant is ``figure=<name>``): its fail counts
+    when this command ran that engine on that case."""
     mine = {(s.case, s.variant, s.engine) for s in specs}
+    ran = {(s.case, s.engine) for s in specs}
     expected = {(s.case, s.variant, s.engine) for s in specs if s.expect_unstable}
     for run in summary["runs"]:
         key = (run["case"], run["variant"], run["engine"])
@@ -130,7 +134,8 @@ def exit_status(summary: dict[str, Any], specs: Sequence[RunSpec]) -> int:
             return 3
         if status == "unstable" and key not in expected:
             return 3
-    if any(c["verdict"] == "fail" and (c["case"], c["variant"], c["engine"]) in mine
+    if any(c["verdict"] == "fail" and ((c["case"], c["variant"], c["engine"]) in mine
+                                       or (is_published(c) and (c["case"], c["engine"]) in ran))
            for c in summary["checks"]):
         return 1
     return 0

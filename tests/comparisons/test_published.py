@@ -86,7 +86,7 @@ def test_an_informative_curve_shows_its_error_but_never_fails():
 
 def test_a_part_with_one_point_is_not_comparable():
     (row,) = figure_checks(_summary([_score(x_min=3.5)], [(4.0, "own", 5.0), (1.0, "own", 2.0)]))
-    assert row["verdict"] == "not-comparable" and "1 of its points" in row["reason"]
+    assert row["verdict"] == "not-comparable" and "1 of its 1 points" in row["reason"]
 
 
 def test_completing_a_completed_summary_recomputes_the_rows_instead_of_doubling_them():
@@ -113,3 +113,73 @@ def test_a_completed_summary_with_scores_meets_the_schema():
         key="figure=fig-rest", x_min=3.0, informative=True, reason="why")], points))
     assert [c["verdict"] for c in full["checks"]] == ["fail", "not-comparable"]
     validate_summary(strict(full))
+
+
+def test_two_points_of_one_engine_at_one_x_are_not_scored():
+    points = [(x, "own", y) for x, y in zip(REF_X, REF_Y, strict=True)] + [(2.0, "own", 9.0)]
+    (row,) = figure_checks(_summary([_score()], points))
+    assert row["verdict"] == "not-comparable" and "different physics" in row["reason"]
+
+
+def test_a_curve_without_finite_points_gives_a_reason_not_an_exception():
+    points = [(x, "own", y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    nan = (math.nan,) * len(REF_X)
+    (row,) = figure_checks(_summary([_score(y=nan)], points))
+    assert row["verdict"] == "not-comparable" and "0 of its 5 points" in row["reason"]
+    assert paired_points((), (), [1.0], [1.0])[0].size == 0
+
+
+def test_a_pass_says_over_how_many_points():
+    points = [(x, "own", y) for x, y in zip(REF_X, REF_Y, strict=True)] + [(9.0, "own", 1.0)]
+    (row,) = figure_checks(_summary([_score()], points))
+    assert row["verdict"] == "pass" and "over 5 points (6 in the part)" in row["reason"]
+
+
+def test_a_curve_with_a_gap_survives_strict_json():
+    import json
+
+    from comparisons.report import strict
+
+    score = _score(y=(1.0, math.nan, 3.0, 4.0, 5.0))
+    figure = FigureDeclaration("fig", "t", "x", "y", ((1.0, "own", 2.0),), (), "", (score,))
+    back = FigureDeclaration.from_dict(json.loads(json.dumps(strict(figure.to_dict()))))
+    assert math.isnan(back.scores[0].y[1]) and back.scores[0].y[2] == 3.0
+
+
+@pytest.mark.parametrize("change", [dict(key="fig"), dict(kind="theory"),
+                                    dict(observable="y"), dict(y=(1.0,)),
+                                    dict(tolerance=-0.1)])
+def test_a_malformed_score_is_refused(change):
+    with pytest.raises(ValueError):
+        _score(**change)
+
+
+def test_the_reports_lead_with_the_scores(tmp_path):
+    from comparisons.report import write_reports
+
+    points = [(x, e, f * y) for e, f in (("own", 1.0), ("lammps", 1.3))
+              for x, y in zip(REF_X, REF_Y, strict=True)]
+    write_reports(tmp_path, _summary([_score()], points), ["md", "html"])
+    md = (tmp_path / "report.md").read_text()
+    assert "### Against published curves" in md
+    assert "| elastic_impact | fig-part | the paper's curve |" in md
+    assert "30.000 % ✗" in md
+    html = (tmp_path / "report.html").read_text()
+    assert 'id="published-table"' in html and "Against published curves" in html
+
+
+def test_a_failed_score_fails_the_command_that_ran_the_figures_engine():
+    from workbench.planning import RunSpec
+    from workbench.records import exit_status
+
+    points = [(x, "lammps", 1.3 * y) for x, y in zip(REF_X, REF_Y, strict=True)]
+    full = complete_summary(None, _summary([_score()], points))
+    run = {"case": "elastic_impact", "variant": "default", "engine": "lammps", "status": "ok"}
+    full["runs"] = [run]
+
+    def spec(engine):
+        return RunSpec("elastic_impact", "default", {}, engine, None)
+
+    assert exit_status(full, [spec("lammps")]) == 1
+    # a command that ran another engine only reports it
+    assert exit_status(full, [spec("own")]) == 0

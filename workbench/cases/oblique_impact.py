@@ -33,7 +33,14 @@ from typing import Any
 
 from comparisons import observables as obs
 from comparisons.checks import Reference
-from comparisons.declarations import Curve, FigureDeclaration, FigureScore, Notes
+from comparisons.declarations import (
+    SCORE_VARIANT_PREFIX,
+    Curve,
+    FigureDeclaration,
+    FigureScore,
+    Notes,
+)
+from comparisons.pairwise import PUBLISHED_PREFIX
 from own_solver.materials import sphere_inertia
 from own_solver.tangential import DEFAULT_RULE
 
@@ -179,11 +186,11 @@ def _paper_scores(test: int, k: int, quantity: str, key: str,
     against the ``_ref`` curve with Kratos's tolerances (the alloy's curve informative, at its
     older 10 % mark); Tests 5, 6 and 8 on their sliding parts against the material's curve at
     10 %, and their stick parts informative (published.CHUNG_OOI_STICK_REASONS)."""
-    observable = f"published:{quantity}"
+    observable = f"{PUBLISHED_PREFIX}{quantity}"
 
     def score(suffix, label, curve, tolerance, **kw):
         x, y = curve
-        return FigureScore(f"figure={key}{suffix}", observable, CHUNG_OOI_KIND,
+        return FigureScore(f"{SCORE_VARIANT_PREFIX}{key}{suffix}", observable, CHUNG_OOI_KIND,
                            f"Chung & Ooi 2011: {label}", tuple(float(v) for v in x),
                            tuple(float(v) for v in y), tolerance, **kw)
 
@@ -193,11 +200,15 @@ def _paper_scores(test: int, k: int, quantity: str, key: str,
             return (score("", "Test 4, aluminium oxide (Kratos's _ref curve)",
                           (ref.x, ref.y), ref.tolerance, match=TEST4_ANGLE_MATCH_DEG),)
         # the alloy's curve ("Alloy" in one file, "Al. alloy" in the others)
-        name = next(n for n in CHUNG_OOI_BLOCKS[4, 1] if n in blocks)
+        name = next((n for n in CHUNG_OOI_BLOCKS[4, 1] if n in blocks), None)
+        if name is None:
+            return ()
         return (score("", name, blocks[name], KRATOS_PASS_MARK, match=TEST4_ANGLE_MATCH_DEG,
                       informative=True, reason="Kratos scores Test 4 on the aluminium-oxide "
                       "curve only"),)
     sliding, stick = CHUNG_OOI_SCORED_BLOCKS[test, k]
+    # the two parts meet at the boundary, which belongs to the sliding part (there the contact
+    # point just stops at separation): the stick part ends at the float next to it
     if test == 5:
         # the contact point slides throughout for ψ₁ ≥ 3.5 (1 + e): the ψ₁ = 1 impact's
         # sliding ratio is 1/(3.5 (1 + e))

@@ -74,7 +74,7 @@ TEST4_ANGLE_MATCH_DEG = 0.5
 #: older nightly benchmark, for Test 4)
 KRATOS_PASS_MARK = 0.10
 #: the reference_kind of the check rows against these curves (comparisons.published)
-CHUNG_OOI_KIND = "published:chung-ooi-2011"
+CHUNG_OOI_KIND = "published:chung-ooi-2011"  # comparisons.pairwise.PUBLISHED_PREFIX + source
 #: the blocks the figures of Tests 5, 6 and 8 are scored against, per (test, material index):
 #: (the sliding part's, the stick part's). Kratos scores the sliding parts, against the
 #: material's curve; the stick part is scored as informative, against the finite-element
@@ -85,14 +85,14 @@ CHUNG_OOI_SCORED_BLOCKS = {
     (8, 0): ("Two spheres impact (case A)", "Two spheres impact (case A)"),
 }
 #: why the stick parts are informative (docs/theory.md#the-stick-regime-of-chung-and-ooi)
+_SPIN_REVERSAL = ("no no-slip Mindlin rule gives the paper's reversal for X > 1 (its tangential "
+                  "law and damping are not stated); Kratos scores the sliding part only")
 CHUNG_OOI_STICK_REASONS = {
     5: "the paper's finite-element solution slips over part of the contact area "
        "(Mindlin–Deresiewicz micro-slip), which no engine here models; a no-slip spring with a "
        "Coulomb cap recoils differently at small ψ₁",
-    6: "no no-slip Mindlin rule gives the paper's reversal for X > 1 (its tangential law and "
-       "damping are not stated); Kratos scores the sliding part only",
-    8: "no no-slip Mindlin rule gives the paper's reversal for X > 1 (its tangential law and "
-       "damping are not stated); Kratos scores the sliding part only",
+    6: _SPIN_REVERSAL,
+    8: _SPIN_REVERSAL,
 }
 _TEST4_FILES = {"tangential_restitution": ("benchmark4_graph1_ref.dat", 1.0),
                 # Kratos's axes give the file's ω′ the opposite sign of the case's
