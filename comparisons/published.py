@@ -52,8 +52,9 @@ def paired_points(reference_x: Sequence[float], reference_y: Sequence[float],
     """(y, y_ref) of the points (x, y) paired with a reference curve: with ``match``, each
     reference point with the nearest point within ``match`` of its x (one point per reference
     point, as Kratos pairs them); without, each point inside the curve's x range with the curve
-    interpolated linearly at its x. Points with a non-finite x or y are left out, and so are
-    reference points with a non-finite value."""
+    interpolated linearly at its x (the ends within 1e-9 of the curve's extent count as inside).
+    Points with a non-finite x or y are left out, and so are reference points with a non-finite
+    value."""
     xs, ys = np.asarray(x, float), np.asarray(y, float)
     keep = np.isfinite(xs) & np.isfinite(ys)
     xs, ys = xs[keep], ys[keep]
@@ -71,7 +72,10 @@ def paired_points(reference_x: Sequence[float], reference_y: Sequence[float],
     if not rx.size:
         return np.zeros(0), np.zeros(0)
     order = np.argsort(rx, kind="stable")
-    inside = (xs >= rx.min()) & (xs <= rx.max())
+    # a point on the curve's last x up to rounding (X computed as 24.000000000000004 on a curve
+    # digitised to 24) is inside it
+    slack = 1e-9 * float(np.abs(rx).max())
+    inside = (xs >= rx.min() - slack) & (xs <= rx.max() + slack)
     return ys[inside], np.interp(xs[inside], rx[order], ry[order])
 
 

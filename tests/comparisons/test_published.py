@@ -34,6 +34,11 @@ def test_interpolation_pairs_points_inside_the_curve_and_only_those():
     assert got.tolist() == [0.0, 0.0]
 
 
+def test_a_point_on_the_curves_end_up_to_rounding_is_inside_it():
+    got, ref = paired_points(REF_X, REF_Y, [4.000000000000001, 4.001], [5.0, 5.0])
+    assert got.tolist() == [5.0] and ref.tolist() == [5.0]
+
+
 def test_matching_pairs_each_reference_point_with_the_nearest_point_within_reach():
     # Kratos's pairing: 1.1 and 1.3 are both within 0.5 of 1.0, the nearer one is taken; 2.7
     # is 0.3 from 3.0; nothing is near 0, 2 or 4
