@@ -6,6 +6,10 @@ observable in NEW, else in BASE), as rows, a Markdown table, JSON and JUnit.
 A row's verdict: ``pass`` (moved within the tolerance), ``fail`` (moved beyond it, a value lost,
 or a run whose status changed from ``ok``), ``not-comparable`` (a run or an observable in one of
 the two only, no value in either, or no tolerance to judge by), with the reason.
+
+The published-curve scores (a figure's runs against a published curve, comparisons.published)
+are compared too, by their normalised L1 error: ``fail`` when it changed by more than the
+score's tolerance, or when the score passed in BASE and fails in NEW.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 from .checks import errors
 from .pairwise import finite_number as _finite
+from .published import is_published
 
 #: the keys of one comparison row, in order
 COLUMNS = ("case", "variant", "engine", "observable", "base", "new", "abs_change", "rel_change",
@@ -90,6 +95,41 @@ def compare_summaries(base: Mapping[str, Any], new: Mapping[str, Any]) -> list[d
                     f"moved {moved:.3g} ({tol[1]}) beyond the tolerance {tol[0]:g}: "
                     f"{x:.6g} -> {y:.6g}")
                 rows.append(_row(key, obs, x, y, tol, verdict, reason, change))
+    return rows + _published_rows(base, new)
+
+
+def _scores(summary: Mapping[str, Any]) -> dict[tuple, Mapping[str, Any]]:
+    return {(c["case"], c["variant"], c["engine"], c["observable"]): c
+            for c in summary.get("checks") or () if is_published(c)}
+
+
+def _published_rows(base: Mapping[str, Any], new: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The published-curve scores (comparisons.published), matched by (case, figure, engine,
+    observable): BASE and NEW are their normalised L1 errors. A score moved when its error
+    changed by more than its tolerance, or when it passed in BASE and fails in NEW."""
+    b_scores, n_scores = _scores(base), _scores(new)
+    rows = []
+    for key in dict.fromkeys([*b_scores, *n_scores]):
+        b, n = b_scores.get(key), n_scores.get(key)
+        run, obs = key[:3], key[3]
+        if b is None or n is None:
+            rows.append(_row(run, obs, None, None, None, "not-comparable",
+                             f"the score is only in {'NEW' if b is None else 'BASE'}"))
+            continue
+        x, y = _finite(b.get("rel_error")), _finite(n.get("rel_error"))
+        tol = _finite(n.get("tolerance"))
+        tolerance = None if tol is None else (tol, "abs")
+        if x is None or y is None or tol is None:
+            rows.append(_row(run, obs, x, y, tolerance, "not-comparable",
+                             "no error or no tolerance in one of the two"))
+            continue
+        change = errors(y, x)
+        regressed = b["verdict"] == "pass" and n["verdict"] == "fail"
+        verdict = "fail" if regressed or change[0] > tol else "pass"
+        reason = "" if verdict == "pass" else (
+            f"normalised L1 error {x:.3g} -> {y:.3g}"
+            + (", from pass to fail" if regressed else f", moved beyond the tolerance {tol:g}"))
+        rows.append(_row(run, obs, x, y, tolerance, verdict, reason, change))
     return rows
 
 

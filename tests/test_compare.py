@@ -71,3 +71,31 @@ def test_a_run_lost_or_added_is_not_a_move_but_a_status_change_is(base):
 def test_a_directory_without_a_summary_is_bad_input(cli, base, tmp_path):
     proc = cli("compare", str(base), str(tmp_path / "nothing"))
     assert proc.returncode == 2 and "summary.json" in proc.stderr
+
+
+def _score(verdict, error, tolerance=0.05):
+    return {"case": "oblique_impact", "variant": "figure=chung-ooi-test4", "engine": "yade",
+            "observable": "published:tangential_restitution",
+            "reference_kind": "published:chung-ooi-2011", "rel_error": error,
+            "tolerance": tolerance, "tolerance_kind": "rel", "verdict": verdict}
+
+
+@pytest.mark.parametrize("before, after, moved", [
+    (("pass", 0.011), ("pass", 0.012), False),  # within its tolerance
+    (("pass", 0.049), ("fail", 0.051), True),  # a small change, but from pass to fail
+    (("pass", 0.001), ("pass", 0.049), False),
+    (("fail", 0.30), ("fail", 0.20), True),  # better, but by more than the tolerance
+])
+def test_a_published_score_is_compared_by_its_error(before, after, moved):
+    base = {"runs": [], "checks": [_score(*before)]}
+    new = {"runs": [], "checks": [_score(*after)]}
+    (row,) = compare_summaries(base, new)
+    assert (row["base"], row["new"]) == (before[1], after[1])
+    assert (row["verdict"] == "fail") is moved
+    assert row["variant"] == "figure=chung-ooi-test4"
+
+
+def test_a_published_score_in_one_summary_only_is_not_comparable():
+    (row,) = compare_summaries({"runs": [], "checks": [_score("pass", 0.01)]},
+                               {"runs": [], "checks": []})
+    assert row["verdict"] == "not-comparable" and "only in BASE" in row["reason"]
