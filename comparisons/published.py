@@ -136,7 +136,11 @@ def score_rows(case: str, figure: FigureDeclaration, score: FigureScore
                 f"{len(xs) - len(set(xs))} x value(s) with two points of {engine}: runs of "
                 "different physics in one figure")))
             continue
-        e = l1_error(score.x, score.y, xs, [p[1] for p in mine], score.match)
+        reference_x, reference_y = score.x, score.y
+        if score.match is not None:  # paired point by point: the reference's part alone
+            part = [(x, y) for x, y in zip(score.x, score.y, strict=True) if _in_part(x, score)]
+            reference_x, reference_y = [p[0] for p in part], [p[1] for p in part]
+        e = l1_error(reference_x, reference_y, xs, [p[1] for p in mine], score.match)
         if e.points < MIN_POINTS or not math.isfinite(e.error):
             why = (f"{e.points} of its {len(mine)} points in the part pair with {score.label} "
                    f"(at least {MIN_POINTS} needed)" if e.points < MIN_POINTS else

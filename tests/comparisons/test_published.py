@@ -188,3 +188,11 @@ def test_a_failed_score_fails_the_command_that_ran_the_figures_engine():
     assert exit_status(full, [spec("lammps")]) == 1
     # a command that ran another engine only reports it
     assert exit_status(full, [spec("own")]) == 0
+
+
+def test_a_matched_part_pairs_only_the_reference_points_inside_it():
+    # x_min = 2.1 keeps the point at 2.2; the reference point at 2.0 is within match of it but
+    # outside the part, so only the reference point at 3.0 (nearest point 2.8) is paired
+    points = [(2.2, "own", 3.0), (2.8, "own", 4.0), (3.9, "own", 5.0)]
+    (row,) = figure_checks(_summary([_score(x_min=2.1, match=0.3)], points))
+    assert row["verdict"] == "pass" and "over 2 points (3 in the part)" in row["reason"]
