@@ -15,6 +15,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from .pairwise import PUBLISHED_PREFIX
+
 #: The figures a variant's theory curve can belong to (x, y): force–overlap (m, N), force–time
 #: and velocity–time (s, N or m/s), load–deflection (m, N); ``sweep`` curves belong to a sweep,
 #: ``paper`` curves to a figure drawn in a paper's axes (:class:`FigureDeclaration`).
@@ -30,6 +32,11 @@ def _floats(values: Sequence[float]) -> tuple[float, ...]:
 
 def _finite_or_none(x: float) -> float | None:
     return x if math.isfinite(x) else None
+
+
+def _samples(values: Sequence[float | None]) -> tuple[float, ...]:
+    """A curve's samples read back from strict JSON, where a gap (NaN) was written as null."""
+    return tuple(math.nan if v is None else float(v) for v in values)
 
 
 @dataclass(frozen=True)
@@ -100,10 +107,8 @@ class Curve:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Curve:
-        nan = math.nan
-        return cls(d["figure"], d["label"], [nan if v is None else v for v in d["x"]],
-                   [nan if v is None else v for v in d["y"]], d.get("caption", ""),
-                   d.get("style", "theory"))
+        return cls(d["figure"], d["label"], _samples(d["x"]), _samples(d["y"]),
+                   d.get("caption", ""), d.get("style", "theory"))
 
 
 @dataclass(frozen=True)
@@ -178,8 +183,10 @@ class FigureScore:
     reason: str = ""
 
     def __post_init__(self) -> None:
-        for name, prefix in (("key", SCORE_VARIANT_PREFIX), ("observable", "published:"),
-                             ("kind", "published:")):
+        object.__setattr__(self, "x", _floats(self.x))
+        object.__setattr__(self, "y", _floats(self.y))
+        for name, prefix in (("key", SCORE_VARIANT_PREFIX), ("observable", PUBLISHED_PREFIX),
+                             ("kind", PUBLISHED_PREFIX)):
             if not str(getattr(self, name)).startswith(prefix):
                 raise ValueError(f"a figure score's {name} starts with {prefix!r}, "
                                  f"got {getattr(self, name)!r}")
@@ -191,8 +198,8 @@ class FigureScore:
 
     def to_dict(self) -> dict[str, Any]:
         return {"key": self.key, "observable": self.observable, "kind": self.kind,
-                "label": self.label, "x": [_finite_or_none(float(v)) for v in self.x],
-                "y": [_finite_or_none(float(v)) for v in self.y],
+                "label": self.label, "x": [_finite_or_none(v) for v in self.x],
+                "y": [_finite_or_none(v) for v in self.y],
                 "tolerance": float(self.tolerance), "x_min": self.x_min, "x_max": self.x_max,
                 "match": self.match, "informative": self.informative, "reason": self.reason}
 
@@ -201,11 +208,8 @@ class FigureScore:
         def optional(key: str) -> float | None:
             return None if d.get(key) is None else float(d[key])
 
-        def values(key: str) -> tuple[float, ...]:
-            return tuple(math.nan if v is None else float(v) for v in d[key])
-
-        return cls(d["key"], d["observable"], d["kind"], d.get("label", ""), values("x"),
-                   values("y"), float(d["tolerance"]), optional("x_min"),
+        return cls(d["key"], d["observable"], d["kind"], d.get("label", ""), _samples(d["x"]),
+                   _samples(d["y"]), float(d["tolerance"]), optional("x_min"),
                    optional("x_max"), optional("match"), bool(d.get("informative", False)),
                    d.get("reason", ""))
 

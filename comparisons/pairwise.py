@@ -66,6 +66,11 @@ def is_cross_engine(check: Mapping[str, Any]) -> bool:
     return str(check.get("reference_kind") or "").startswith(ENGINE_PREFIX)
 
 
+def is_published(check: Mapping[str, Any]) -> bool:
+    """A check of a figure's runs against a published curve (comparisons.published)."""
+    return str(check.get("reference_kind") or "").startswith(PUBLISHED_PREFIX)
+
+
 def finite_number(value: Any) -> float | None:
     """``value`` as a float when it is a finite real number (not a bool), else None."""
     if isinstance(value, bool) or value is None:

@@ -36,14 +36,10 @@ import numpy as np
 
 from .checks import informative
 from .declarations import FigureDeclaration, FigureScore, declarations_of
-from .pairwise import PUBLISHED_PREFIX, check_row
+from .pairwise import PUBLISHED_PREFIX, check_row, is_published
 
 #: a score needs at least this many paired points
 MIN_POINTS = 2
-
-
-def is_published(check: Mapping[str, Any]) -> bool:
-    return str(check.get("reference_kind") or "").startswith(PUBLISHED_PREFIX)
 
 
 def paired_points(reference_x: Sequence[float], reference_y: Sequence[float],

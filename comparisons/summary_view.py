@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .curves import resolve_run_dir
-from .pairwise import ENGINE_PREFIX, PUBLISHED_PREFIX, is_cross_engine
+from .pairwise import ENGINE_PREFIX, is_cross_engine, is_published
 
 VERDICTS = ("pass", "fail", "error", "not-comparable", "unsupported")
 #: Severity for colouring a cell by its worst verdict.
@@ -93,7 +93,7 @@ def check_family(check: Mapping[str, Any]) -> str:
     engines) or ``published`` (a figure's runs against a published curve)."""
     if str(check["observable"]).startswith("curve:"):
         return "curve"
-    if str(check.get("reference_kind") or "").startswith(PUBLISHED_PREFIX):
+    if is_published(check):
         return "published"
     return "engine" if is_cross_engine(check) else "theory"
 

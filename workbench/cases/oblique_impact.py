@@ -191,8 +191,7 @@ def _paper_scores(test: int, k: int, quantity: str, key: str,
     def score(suffix, label, curve, tolerance, **kw):
         x, y = curve
         return FigureScore(f"{SCORE_VARIANT_PREFIX}{key}{suffix}", observable, CHUNG_OOI_KIND,
-                           f"Chung & Ooi 2011: {label}", tuple(float(v) for v in x),
-                           tuple(float(v) for v in y), tolerance, **kw)
+                           f"Chung & Ooi 2011: {label}", x, y, tolerance, **kw)
 
     if test == 4:
         if k == 0:
