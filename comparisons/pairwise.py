@@ -24,6 +24,11 @@ Verdicts other than ``pass``/``fail`` (each with its reason):
   has no closed form for that observable at all (a poured bed's height), which says nothing about
   whether two engines can be compared — its tolerance is the cross-engine tolerance and the
   engines are compared.
+* A check whose ``reference_kind`` is ``theory:rule`` (:data:`RULE_KIND`): no closed form, and
+  the value depends on the tangential rule a run used (an oblique impact whose contact point
+  sticks). The two runs are compared when their native parameters name the same rule
+  (own_solver.tangential.RULE_PARAMETERS: history, cap, frame, levers, friction limit), and are
+  ``not-comparable`` otherwise, the reason naming each part in which the rules differ.
 * A gave no finite value but B did: ``fail`` (the disagreement is booked once, on the engine that
   is missing the value); B gave no finite value: ``not-comparable``.
 
@@ -36,6 +41,8 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from own_solver.tangential import RULE_PARAMETERS
+
 from .checks import CHECK_FIELDS, Check, Reference, Tolerance, compare
 
 #: Used only when neither the variant nor the case has a theory tolerance for the observable.
@@ -43,7 +50,10 @@ DEFAULT_TOLERANCE = {"tolerance": 0.01, "tolerance_kind": "rel"}
 #: The reference kind of an observable without any closed-form reference (compared between
 #: engines only): it carries the tolerance but never makes the engine comparison not-comparable.
 NO_THEORY_KIND = "theory:none"
-THEORY_KINDS = ("theory", NO_THEORY_KIND)
+#: The reference kind of an observable without a closed form that depends on the tangential rule
+#: a run used: compared between runs of the same rule only (:func:`rule_difference`).
+RULE_KIND = "theory:rule"
+THEORY_KINDS = ("theory", NO_THEORY_KIND, RULE_KIND)
 
 ENGINE_PREFIX = "engine:"
 #: the reference_kind of a check against a published curve (comparisons.published)
@@ -69,6 +79,24 @@ def is_cross_engine(check: Mapping[str, Any]) -> bool:
 def is_published(check: Mapping[str, Any]) -> bool:
     """A check of a figure's runs against a published curve (comparisons.published)."""
     return str(check.get("reference_kind") or "").startswith(PUBLISHED_PREFIX)
+
+
+def rule_difference(run_a: Mapping[str, Any], run_b: Mapping[str, Any]) -> str:
+    """"" when the two runs' native parameters name the same tangential rule
+    (own_solver.tangential.RULE_PARAMETERS), else what differs ("… run different tangential
+    rules: cap together vs spring, …"), or which run does not name its rule."""
+    natives = [run.get("native_parameters") or {} for run in (run_a, run_b)]
+    silent = [run["engine"] for run, native in zip((run_a, run_b), natives, strict=True)
+              if any(key not in native for key in RULE_PARAMETERS)]
+    if silent:
+        return f"{' and '.join(silent)} does not name its tangential rule"
+    a, b = natives
+    parts = [f"{key.removeprefix('tangential_').replace('_', ' ')} {a[key]} vs {b[key]}"
+             for key in RULE_PARAMETERS if a[key] != b[key]]
+    if not parts:
+        return ""
+    return (f"{run_a['engine']} and {run_b['engine']} run different tangential rules: "
+            + ", ".join(parts))
 
 
 def finite_number(value: Any) -> float | None:
@@ -202,8 +230,15 @@ def _pair_check(case: str, variant: str, run_a: Mapping, run_b: Mapping, obs: st
         return check_row(**row, verdict="not-comparable",
                          reason=f"reference engine {bad_b[1]}")
     for name, th in ((a_name, th_a), (b_name, th_b)):
-        if th is not None and th.get("verdict") == "not-comparable" and \
-                th.get("reference_kind") != NO_THEORY_KIND:
+        if th is None:
+            continue
+        if th.get("reference_kind") == RULE_KIND:
+            differs = rule_difference(run_a, run_b)
+            if differs:
+                return check_row(**row, verdict="not-comparable",
+                                 reason=f"{name}: {th.get('reason') or 'no closed form'}; "
+                                        f"{differs}")
+        elif th.get("verdict") == "not-comparable" and th.get("reference_kind") != NO_THEORY_KIND:
             return check_row(**row, verdict="not-comparable",
                              reason=f"{name}: {th.get('reason') or 'not comparable with theory'}")
     if a is None and b is None:

@@ -96,6 +96,19 @@ class TangentialRule:
 #: own_solver's own rule
 DEFAULT_RULE = TangentialRule()
 
+#: the native parameters in which every engine adapter reports the tangential rule a run used,
+#: in this module's names (docs/contracts.md#native-parameters): the history it ran, and the
+#: rule's cap, frame update, levers and friction limit. Two runs with the same five run the same
+#: tangential mechanics (comparisons.pairwise compares their rule-dependent observables)
+RULE_PARAMETERS = ("tangential_history", "tangential_cap", "tangential_frame",
+                   "tangential_levers", "friction_limit")
+
+
+def rule_parameters(rule: TangentialRule, history: str) -> dict[str, str]:
+    """The :data:`RULE_PARAMETERS` of a run under ``rule`` with ``history`` (resolved)."""
+    return dict(zip(RULE_PARAMETERS, (history, rule.cap, rule.frame, rule.levers, rule.limit),
+                    strict=True))
+
 
 def history_powers(history):
     """(p_grow, p_shrink): the stored force is scaled by r^p_grow when the stiffness grows by

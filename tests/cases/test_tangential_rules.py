@@ -163,6 +163,24 @@ def test_an_engine_refuses_a_rule_it_does_not_run_with_the_reason(engine, overri
         engine().plan(_scenario(**overrides))
 
 
+@pytest.mark.parametrize(("engine", "overrides", "rule", "history"), [
+    (OwnEngine, {}, tr.DEFAULT_RULE, "displacement"),
+    (OwnEngine, {"tangential_rule": "lammps", "tangential_history": "force"},
+     LammpsEngine.tangential_rule, "force"),
+    (LiggghtsEngine, {}, LiggghtsEngine.tangential_rule, "displacement"),
+    (LammpsEngine, {"tangential_history": "displacement_rescaled"},
+     LammpsEngine.tangential_rule, "displacement_rescaled"),
+    (YadeEngine, {}, YadeEngine.tangential_rule, "force")])
+def test_every_engine_names_the_rule_it_runs_in_the_same_native_parameters(
+        engine, overrides, rule, history):
+    """The five RULE_PARAMETERS, in own_solver's terms, are what the cross-engine checks of a
+    rule-dependent observable compare (comparisons.pairwise.rule_difference)."""
+    native = engine().plan(_scenario(**overrides)).native
+    assert {k: native[k] for k in tr.RULE_PARAMETERS} == dict(
+        tangential_history=history, tangential_cap=rule.cap, tangential_frame=rule.frame,
+        tangential_levers=rule.levers, friction_limit=rule.limit)
+
+
 # --- own_solver's emulations against the real engines ------------------------------------------
 def _test4(angle_deg):
     a = math.radians(angle_deg)

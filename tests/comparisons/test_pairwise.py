@@ -132,3 +132,47 @@ def test_completing_a_summary_twice_does_not_duplicate_rows(tmp_path):
     assert len(once["checks"]) == len(twice["checks"]) > len(summary["checks"])
     assert len(summary["checks"]) == sum(1 for c in once["checks"]
                                          if not c["reference_kind"].startswith("engine:"))
+
+
+def _rule_run(engine, rule, spin, history="displacement", native=True):
+    from own_solver.tangential import rule_parameters
+
+    return {"case": "oblique_impact", "variant": "stick", "engine": engine, "status": "ok",
+            "observables": {"rebound_angular_velocity_rad_s": spin},
+            "native_parameters": rule_parameters(rule, history) if native else {}}
+
+
+def _rule_check(engine):
+    from comparisons.pairwise import RULE_KIND
+
+    return {"case": "oblique_impact", "variant": "stick", "engine": engine,
+            "observable": "rebound_angular_velocity_rad_s", "value": None, "reference": None,
+            "reference_kind": RULE_KIND, "tolerance": 0.005, "tolerance_kind": "rel",
+            "verdict": "not-comparable", "reason": "the contact point sticks"}
+
+
+def test_a_rule_dependent_observable_is_compared_between_runs_of_one_rule_only():
+    """theory:rule: two runs naming the same tangential rule are compared (and can fail); runs
+    of different rules are not-comparable with each differing part named; a run that names no
+    rule is not-comparable, saying so."""
+    from own_solver.tangential import DEFAULT_RULE, TangentialRule
+
+    spring = TangentialRule(cap="spring", frame="project", limit="sampled")
+    runs = [_rule_run("own", spring, 16.854), _rule_run("liggghts", spring, 16.851),
+            _rule_run("own-b", spring, 17.5), _rule_run("yade", DEFAULT_RULE, 18.3, "force"),
+            _rule_run("lammps", spring, 16.85, native=False)]
+    summary = {"runs": runs, "checks": [_rule_check(r["engine"]) for r in runs]}
+    rows = cross_engine_checks(summary)
+    obs = "rebound_angular_velocity_rad_s"
+    assert _row(rows, "oblique_impact", "own", obs, "liggghts")["verdict"] == "pass"
+    assert _row(rows, "oblique_impact", "own-b", obs, "liggghts")["verdict"] == "fail"
+    differ = _row(rows, "oblique_impact", "own", obs, "yade")
+    assert differ["verdict"] == "not-comparable"
+    assert differ["reason"].startswith("own: the contact point sticks; own and yade run "
+                                       "different tangential rules: ")
+    assert differ["reason"].endswith("history displacement vs force, cap spring vs together, "
+                                     "frame project vs rotate, friction limit sampled vs "
+                                     "weighted")  # the levers agree: not named
+    silent = _row(rows, "oblique_impact", "own", obs, "lammps")
+    assert silent["verdict"] == "not-comparable"
+    assert "lammps does not name its tangential rule" in silent["reason"]

@@ -105,7 +105,7 @@ def test_the_schema_enums_are_the_codes_own():
     assert set(defs["status"]["enum"]) == {"ok", "unsupported", "error", "timeout",
                                            "interrupted", "unstable"}
     assert defs["tolerance_kind"]["enum"] == ["rel", "abs"]
-    kinds = ["theory", "theory:none", "theory:euler-bernoulli",
+    kinds = ["theory", "theory:none", "theory:rule", "theory:euler-bernoulli",
              *(f"engine:{name}" for name in ENGINE_NAMES)]
     assert all(re.fullmatch(defs["reference_kind"]["pattern"], k) for k in kinds)
     for bad in ("engine:", "theory:", "Theory", "engine:Own"):

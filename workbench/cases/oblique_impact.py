@@ -19,8 +19,10 @@ References (docs/theory.md#oblique-impact-in-gross-sliding): while the contact p
 for the whole contact (|v_c| ≥ 3.5 μ (1 + e) v_n) the impulse solution of
 :func:`sliding_impact` for the tangential observables, with e the normal restitution the
 damping law gives (:func:`base.expected_restitution`); outside that regime the tangential
-references are not comparable (the rebound depends on each engine's tangential history rule:
-the engines are compared with each other). The normal restitution and the contact time are
+references are not comparable (the rebound depends on each engine's tangential rule; their
+kind ``theory:rule`` compares runs that name the same rule in their native parameters, and
+between runs of different rules the reason names the parts that differ:
+comparisons.pairwise.rule_difference). The normal restitution and the contact time are
 those of the damped normal impact at v_n, in either regime.
 """
 
@@ -40,7 +42,7 @@ from comparisons.declarations import (
     FigureScore,
     Notes,
 )
-from comparisons.pairwise import PUBLISHED_PREFIX
+from comparisons.pairwise import PUBLISHED_PREFIX, RULE_KIND
 from own_solver.materials import sphere_inertia
 from own_solver.tangential import DEFAULT_RULE
 
@@ -608,25 +610,23 @@ class ObliqueImpact(Case):
         e = rebound.value if rebound.valid else expected_restitution(p)
         v_t = p["tangential_velocity_m_s"]
         s = self.sliding(p, normal)
-        # without a closed form, engines are compared with each other only when they run one
-        # tangential rule: own_solver under an engine's, beside that engine
-        same_rule = p["tangential_rule"] != "native"
-        kind = "theory:none" if same_rule else "theory"
-        between = ("; compared between the engines that run this rule" if same_rule else
-                   "; each engine runs its own rule (set tangential_rule=ENGINE to compare "
-                   "own_solver under that engine's rule with it)")
+        # without a closed form the tangential observables depend on the rule: compared only
+        # between runs of one rule (comparisons.pairwise.RULE_KIND), such as own_solver under an
+        # engine's rule beside that engine; between other runs the reason names what differs
+        between = ("; compared only between runs of the same tangential rule "
+                   "(tangential_rule=ENGINE runs own_solver under that engine's)")
         if p["tension_at_separation"] and p["restitution"] < 1.0:
             why = ("with tension allowed the dashpot pulls at the end of the contact, where the "
                    "friction limit (μ|F_n| or μ max(F_n, 0)) is each engine's choice: the "
                    "impulse solution's J_t = μ J_n does not hold (own, which takes μ|F_n|: "
                    "J_t = 1.023 μ J_n at e = 0.57)" + between)
-            return {**refs, **{k: Reference(math.nan, kind=kind, valid=False, reason=why)
+            return {**refs, **{k: Reference(math.nan, kind=RULE_KIND, valid=False, reason=why)
                                for k in TANGENTIAL}}
         if s.sliding_ratio < 1.0:
             why = (f"the contact point sticks before the contact ends (sliding ratio "
                    f"|v_c| / (3.5 μ (1+e) v_n) = {s.sliding_ratio:.3g} < 1): the rebound "
                    "depends on the tangential rule" + between)
-            return {**refs, **{k: Reference(math.nan, kind=kind, valid=False, reason=why)
+            return {**refs, **{k: Reference(math.nan, kind=RULE_KIND, valid=False, reason=why)
                                for k in TANGENTIAL}}
         v_c = self.slip(p)
         undefined = "undefined for a zero incoming value"

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from own_solver.tangential import DEFAULT_RULE, TangentialRule
+from own_solver.tangential import DEFAULT_RULE, TangentialRule, rule_parameters
 
 from ..digest import files_identity
 from ..equivalents import NOT_STATED, Contact, Equivalents
@@ -371,6 +371,12 @@ def engine_tangential_history(scenario: Scenario, engine: type[Engine]) -> str:
                           "its own tangential rule; only own_solver emulates another engine's")
     return history_of(engine.tangential_rule, law.tangential_history, engine.display_name,
                       engine.tangential_source)
+
+
+def tangential_native(scenario: Scenario, engine: type[Engine]) -> dict[str, str]:
+    """The native parameters that name the tangential rule ``engine`` runs the scenario with
+    (own_solver.tangential.RULE_PARAMETERS): its history, cap, frame, levers and limit."""
+    return rule_parameters(engine.tangential_rule, engine_tangential_history(scenario, engine))
 
 
 def scenario_file(scenario: Scenario) -> dict[str, str]:

@@ -110,6 +110,7 @@ from .base import (
     engine_tangential_history,
     periodic_native,
     scenario_file,
+    tangential_native,
 )
 from .cell_table import (
     CELL_FILE,
@@ -513,6 +514,7 @@ def _native(scenario: Scenario, zeta: float, e_engine: float, types: dict[str, i
         "dt": scenario.dt_s, "run_steps": float(scenario.n_steps),
         "damping": "coeff_restitution", "damping_ratio": zeta, "coeff_restitution": e_engine,
         "limit_damping": "no" if law.tension_at_separation else "yes",
+        **tangential_native(scenario, LammpsEngine),
     }
 
     def put(prefix: str, m: ContactModel) -> None:

@@ -116,6 +116,7 @@ from .base import (
     engine_tangential_history,
     periodic_native,
     scenario_file,
+    tangential_native,
 )
 from .cell_table import (
     CELL_FILE,
@@ -465,7 +466,7 @@ def _native(p: LiggghtsPlan) -> dict[str, float | str]:
     out: dict[str, float | str] = {
         "normal_model": p.model,
         "tangential_model": "history",
-        "tangential_history": "displacement",
+        **tangential_native(scenario, LiggghtsEngine),
         "rolling_model": "epsd2" if p.rolling_friction > 0 else "off",
         "limitForce": on_off(p.limit_force),
         "tangential_damping": on_off(p.tangential_damping),

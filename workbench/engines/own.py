@@ -26,7 +26,7 @@ from own_solver.materials import (
 )
 from own_solver.normal import normal_dashpot_coefficient, normal_spring
 from own_solver.system import build_system
-from own_solver.tangential import mindlin_stiffness
+from own_solver.tangential import mindlin_stiffness, rule_parameters
 
 from .. import __version__
 from ..damping import damping_ratio
@@ -243,9 +243,8 @@ class OwnEngine(Engine):
         history = history_of(engine.tangential_rule, law.tangential_history,
                              engine.display_name, engine.tangential_source)
         rule = engine.tangential_rule
-        native = {**_native(scenario), "tangential_rule": name, "tangential_history": history,
-                  "tangential_cap": rule.cap, "tangential_frame": rule.frame,
-                  "tangential_levers": rule.levers, "friction_limit": rule.limit}
+        native = {**_native(scenario), "tangential_rule": name,
+                  **rule_parameters(rule, history)}
         return OwnPlan(scenario=scenario, native=native, model=to_model(scenario, rule))
 
     def contact_equivalents(self, plan: OwnPlan, contact: Contact) -> Equivalents:

@@ -93,6 +93,7 @@ from .base import (
     engine_tangential_history,
     periodic_native,
     scenario_file,
+    tangential_native,
 )
 from .process import RunRecord, probe
 from .templates import template_environment
@@ -435,7 +436,7 @@ def _native(scenario: Scenario, law: str) -> dict[str, float | str]:
         "zeta": zeta,
         "frictionAngle": _friction_angle(scenario),
         "normal_force_clamped": "true",
-        "tangential_history": "force",
+        **tangential_native(scenario, YadeEngine),
     }
     keys = _sphere_material_keys(scenario)
     names = [name for name, _ in keys]
