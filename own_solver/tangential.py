@@ -97,9 +97,9 @@ class TangentialRule:
 DEFAULT_RULE = TangentialRule()
 
 #: the native parameters in which every engine adapter reports the tangential rule a run used,
-#: in this module's names (docs/contracts.md#native-parameters): the history it ran, and the
-#: rule's cap, frame update, levers and friction limit. Two runs with the same five run the same
-#: tangential mechanics (comparisons.pairwise compares their rule-dependent observables)
+#: in this module's names (docs/contracts.md#tangential-history-and-rule): the history it ran,
+#: and the rule's cap, frame update, levers and friction limit. Two runs with the same five run
+#: the same tangential mechanics (comparisons.pairwise compares their rule-dependent observables)
 RULE_PARAMETERS = ("tangential_history", "tangential_cap", "tangential_frame",
                    "tangential_levers", "friction_limit")
 

@@ -322,10 +322,12 @@ class ObliqueImpact(Case):
                 "the slip lasts through the whole contact (gross sliding), rigid-body impulses "
                 "give the rebound exactly, whatever the tangential spring; at small incidence "
                 "the contact point sticks and the rebound depends on each engine's tangential "
-                "rule, so the engines are compared with each other. The variants with "
-                "tangential_rule=ENGINE run own_solver under that engine's rule (its history, "
-                "Coulomb cap and lever arms) beside the engine: where they agree, the rule is "
-                "what makes that engine differ from the others (docs/engines.md#tangential-rules).",
+                "rule, so runs are compared with each other only where they run the same rule "
+                "(otherwise the reason names the parts of the two rules that differ). The "
+                "variants with tangential_rule=ENGINE run own_solver under that engine's rule "
+                "(its history, Coulomb cap and lever arms) beside the engine: where they agree, "
+                "the rule is what makes that engine differ from the others "
+                "(docs/engines.md#tangential-rules).",
         formula="gross sliding while |v_c| ≥ 3.5 μ (1+e) v_n;  v_t′ = v_t − s μ (1+e) v_n,  "
                 "ω′ = ω + s 2.5 μ (1+e) v_n / R,  s = sign(v_c)  (Maw, Barber & Fawcett 1976)")
 
@@ -617,8 +619,9 @@ class ObliqueImpact(Case):
                    "(tangential_rule=ENGINE runs own_solver under that engine's)")
         if p["tension_at_separation"] and p["restitution"] < 1.0:
             why = ("with tension allowed the dashpot pulls at the end of the contact, where the "
-                   "friction limit (μ|F_n| or μ max(F_n, 0)) is each engine's choice: the "
-                   "impulse solution's J_t = μ J_n does not hold (own, which takes μ|F_n|: "
+                   "friction limit (μ|F_n| or μ max(F_n, 0)) is each rule's choice: the "
+                   "impulse solution's J_t = μ J_n does not hold (own, which takes "
+                   "μ max(F_n, 0): "
                    "J_t = 1.023 μ J_n at e = 0.57)" + between)
             return {**refs, **{k: Reference(math.nan, kind=RULE_KIND, valid=False, reason=why)
                                for k in TANGENTIAL}}
