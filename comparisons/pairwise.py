@@ -89,7 +89,8 @@ def rule_difference(run_a: Mapping[str, Any], run_b: Mapping[str, Any]) -> str:
     silent = [run["engine"] for run, native in zip((run_a, run_b), natives, strict=True)
               if any(key not in native for key in RULE_PARAMETERS)]
     if silent:
-        return f"{' and '.join(silent)} does not name its tangential rule"
+        return (f"{silent[0]} does not name its tangential rule" if len(silent) == 1 else
+                f"{' and '.join(silent)} do not name their tangential rules")
     a, b = natives
     parts = [f"{key.removeprefix('tangential_').replace('_', ' ')} {a[key]} vs {b[key]}"
              for key in RULE_PARAMETERS if a[key] != b[key]]

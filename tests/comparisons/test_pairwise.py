@@ -176,3 +176,9 @@ def test_a_rule_dependent_observable_is_compared_between_runs_of_one_rule_only()
     silent = _row(rows, "oblique_impact", "own", obs, "lammps")
     assert silent["verdict"] == "not-comparable"
     assert "lammps does not name its tangential rule" in silent["reason"]
+    both = cross_engine_checks({"runs": [runs[4], {**runs[4], "engine": "lammps-b"}],
+                                "checks": [_rule_check("lammps"), _rule_check("lammps-b")]})
+    assert [r["verdict"] for r in both] == ["not-comparable"] * 2
+    assert [r["reason"].split("; ")[-1] for r in both] == [
+        "lammps and lammps-b do not name their tangential rules",
+        "lammps-b and lammps do not name their tangential rules"]
