@@ -21,7 +21,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 from .checks import errors
 from .pairwise import finite_number as _finite
-from .published import is_published
+from .pairwise import is_published
 
 #: the keys of one comparison row, in order
 COLUMNS = ("case", "variant", "engine", "observable", "base", "new", "abs_change", "rel_change",

@@ -36,7 +36,7 @@ import numpy as np
 
 from .checks import informative
 from .declarations import FigureDeclaration, FigureScore, declarations_of
-from .pairwise import PUBLISHED_PREFIX, check_row, is_published
+from .pairwise import check_row, is_published
 
 #: a score needs at least this many paired points
 MIN_POINTS = 2
@@ -186,6 +186,5 @@ def published_table(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["L1Error", "MIN_POINTS", "PUBLISHED_PREFIX", "figure_checks", "figure_engines",
-           "is_published", "l1_error", "normalised_l1_error", "paired_points",
-           "published_table", "score_rows"]
+__all__ = ["L1Error", "MIN_POINTS", "figure_checks", "figure_engines", "l1_error",
+           "normalised_l1_error", "paired_points", "published_table", "score_rows"]

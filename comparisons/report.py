@@ -31,8 +31,8 @@ from own_solver import strict_json
 
 from .curves import curve_checks, resolve_run_dir
 from .files import atomic_write_text
-from .pairwise import cross_engine_checks, is_cross_engine
-from .published import figure_checks, is_published
+from .pairwise import cross_engine_checks, is_cross_engine, is_published
+from .published import figure_checks
 from .report_html import html_report
 from .report_junit import junit_xml
 from .report_md import markdown

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from comparisons.checks import stability_check, status_checks
-from comparisons.published import is_published
+from comparisons.pairwise import is_published
 from own_solver import strict_json
 
 from . import __version__

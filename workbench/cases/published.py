@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from comparisons.pairwise import PUBLISHED_PREFIX
+
 #: Chung & Ooi's materials (name, E Pa, ν, ρ kg/m³) by test, as the public re-implementations
 #: of the paper give them (docs/theory.md: YADE Test1–4.py, LIGGGHTS-PFM chung/test01–08, Kratos)
 CHUNG_OOI_MATERIALS = {
@@ -74,7 +76,7 @@ TEST4_ANGLE_MATCH_DEG = 0.5
 #: older nightly benchmark, for Test 4)
 KRATOS_PASS_MARK = 0.10
 #: the reference_kind of the check rows against these curves (comparisons.published)
-CHUNG_OOI_KIND = "published:chung-ooi-2011"  # comparisons.pairwise.PUBLISHED_PREFIX + source
+CHUNG_OOI_KIND = f"{PUBLISHED_PREFIX}chung-ooi-2011"
 #: the blocks the figures of Tests 5, 6 and 8 are scored against, per (test, material index):
 #: (the sliding part's, the stick part's). Kratos scores the sliding parts, against the
 #: material's curve; the stick part is scored as informative, against the finite-element
