@@ -20,9 +20,10 @@ if ((${#missing[@]})); then
     if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null; then
         echo "setup: installing Debian packages: ${missing[*]}"
         export DEBIAN_FRONTEND=noninteractive
-        apt-get update -qq
+        # Acquire::Retries: a dropped download is fetched again rather than failing the set-up.
+        apt-get update -qq -o Acquire::Retries=5
         # --no-install-recommends: liggghts otherwise pulls in ParaView and hundreds of packages.
-        apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+        apt-get install -y -qq -o Acquire::Retries=5 --no-install-recommends "${missing[@]}" >/dev/null
     else
         echo "setup: missing Debian packages: ${missing[*]}" >&2
         echo "setup: install them with: sudo apt-get install --no-install-recommends ${missing[*]}" >&2
@@ -43,13 +44,31 @@ if [[ ! -f $stamp || $(cat "$stamp") != "$want" ]]; then
     # machine gets the same numpy, numba, pandas, ...; the project itself goes in on top,
     # editable, built with the pinned setuptools (no build isolation: nothing unpinned).
     pins() { grep -iE "^($1)==" requirements.lock; }
-    if ! { .venv/bin/python -m pip install -q $(pins 'pip|setuptools|wheel') &&
-           .venv/bin/python -m pip install -q -r requirements.lock &&
-           .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e . &&
-           .venv/bin/python -m pip check; } > .venv/install.log 2>&1; then
-        tail -n 30 .venv/install.log >&2
-        echo "setup: pip install failed; see .venv/install.log" >&2
-        exit 1
-    fi
+    install() {
+        .venv/bin/python -m pip install -q --retries 10 --timeout 60 "$@" \
+            $(pins 'pip|setuptools|wheel') &&
+        .venv/bin/python -m pip install -q --retries 10 --timeout 60 "$@" -r requirements.lock &&
+        .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e . &&
+        .venv/bin/python -m pip check
+    }
+    # pip retries a refused or timed-out connection (--retries) but not a response that ends
+    # early: a truncated index page fails as a JSONDecodeError. So the whole install is tried
+    # again, up to four times, the later tries without pip's HTTP cache, which may hold the
+    # truncated page. Every try is in the log.
+    : > .venv/install.log
+    for attempt in 1 2 3 4; do
+        cache=(); ((attempt == 1)) || cache=(--no-cache-dir)
+        echo "setup: pip install, try $attempt" >> .venv/install.log
+        if install "${cache[@]}" >> .venv/install.log 2>&1; then
+            break
+        fi
+        if ((attempt == 4)); then
+            tail -n 30 .venv/install.log >&2
+            echo "setup: pip install failed four times; see .venv/install.log" >&2
+            exit 1
+        fi
+        echo "setup: pip install failed (try $attempt of 4); trying again in $((15 * attempt)) s" >&2
+        sleep $((15 * attempt))
+    done
     echo "$want" > "$stamp"
 fi
