@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from .checks import informative
-from .declarations import FigureDeclaration, FigureScore, declarations_of
+from .declarations import SCORE_VARIANT_PREFIX, FigureDeclaration, FigureScore, declarations_of
 from .pairwise import check_row, is_published
 
 #: a score needs at least this many paired points
@@ -170,8 +170,9 @@ def figure_checks(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 def published_table(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     """The reports' table of the scores (after the accuracy table): one entry per declared
-    score with rows, in the summary's order — case, score key, observable, the curve's label,
-    tolerance, informative, and per engine its row (None where it has none)."""
+    score with rows, in the summary's order — case, score key, the figure's name (the key
+    without its ``figure=``), observable, the curve's label, tolerance, informative, and per
+    engine its row (None where it has none)."""
     rows = {(c["case"], c["variant"], c["engine"]): c for c in summary.get("checks", [])
             if is_published(c)}
     out = []
@@ -180,7 +181,9 @@ def published_table(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
             for score in figure.scores:
                 mine = {e: rows.get((name, score.key, e)) for e in figure_engines(figure)}
                 if any(mine.values()):
-                    out.append({"case": name, "key": score.key, "observable": score.observable,
+                    out.append({"case": name, "key": score.key,
+                                "figure": score.key.removeprefix(SCORE_VARIANT_PREFIX),
+                                "observable": score.observable,
                                 "label": score.label, "tolerance": score.tolerance,
                                 "informative": score.informative, "rows": mine})
     return out

@@ -154,7 +154,7 @@ def _published_view(summary: Mapping[str, Any], engines: Sequence[str]
             cells.append(None if c is None else {
                 "text": "—" if error is None else fmt_rel(error), "grade": grade(c),
                 "verdict": c["verdict"], "reason": c.get("reason") or ""})
-        out.append({"case": entry["case"], "key": entry["key"].split("=", 1)[-1],
+        out.append({"case": entry["case"], "key": entry["figure"],
                     "observable": entry["observable"], "label": entry["label"],
                     "tolerance": fmt_rel(entry["tolerance"]),
                     "informative": entry["informative"], "cells": cells})

@@ -114,7 +114,7 @@ def markdown(summary: Mapping[str, Any], out_dir: Path) -> str:
                   "against the source's tolerance. An informative curve is one a correct solver "
                   "need not meet: it never fails.", ""]
         lines += _md_table(["case", "figure", "curve", "tolerance", *engines],
-                           [[p["case"], p["key"].split("=", 1)[-1], p["label"]
+                           [[p["case"], p["figure"], p["label"]
                              + (" (informative)" if p["informative"] else ""),
                              fmt_rel(p["tolerance"]),
                              *[_published_cell(p["rows"].get(e)) for e in engines]]
