@@ -29,6 +29,7 @@ of every own_solver source as well (own_solver._kernel_cache says where the cach
 from __future__ import annotations
 
 import math
+import os
 import types
 from pathlib import Path
 
@@ -36,6 +37,14 @@ import numba
 import numpy as np
 from numba import njit, prange
 from numba.extending import overload, register_jitable
+
+if not {"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(os.environ):
+    # the parallel loops' thread pool: GNU OpenMP before TBB. numba's own order takes TBB when
+    # the system has it (YADE's Debian packages install libtbb), and TBB takes ~240 µs to start
+    # a parallel region on this kind of machine, against ~2 µs for OpenMP (libgomp1, which the
+    # set-up installs): a step on two threads starts three, and the settled 8000 bed steps in
+    # 1.6 ms on OpenMP's pool, 2.1 ms on TBB's (docs/engines.md#settled-bed-bench-all-four-engines)
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 from . import (
     bonds,
@@ -167,8 +176,16 @@ COMPILED_LAWS = (
 
 
 def _compile_laws():
+    # forceinline: LLVM's always-inline, so that the loops hold the whole law. Left to its
+    # cost model, LLVM kept contact_response, carry_frame, coulomb_spring and
+    # rotate_with_contact as calls (too large to inline by default): each call passed its
+    # vectors as scalars, returned its tuple through memory, and nothing could be scheduled
+    # across it. Inlined, the contact loop takes 0.72 of the time on a settled bed
+    # (docs/engines.md#settled-bed-bench-all-four-engines), with the same arithmetic (no
+    # fast-math), so the same numbers to the last bit. (numba's own inline="always" inlines its
+    # IR instead and compiles for minutes.)
     for law in COMPILED_LAWS:
-        register_jitable(law)
+        register_jitable(forceinline=True)(law)
 
 
 _compile_laws()
@@ -268,182 +285,244 @@ def _subtract_from_row(array, s, column, vector):
     array[s, column + 2] -= vector[2]
 
 
-@njit(**_JIT)
-def _contact_loop(first, last, candidates, bodies, law, motion, derived, dt, history, touching,
-                  intact, loads_on, report, tables, direct, kinds, buffer):
-    """The contact loop over candidates first..last−1 (:func:`contact_forces` for all of
-    them): each candidate's law, its history row and table values written in place (row c
-    only); then what it adds to the spheres and the sums either added at once (``direct``: to
-    ``loads_on``'s arrays, the sums into ``loads_on``'s ``sums``), or kept in row c of
-    ``buffer`` (W_* columns) with its kind in ``kinds`` (0 no contact, 1 touching, 2 a spring
-    deleted) for :func:`contact_forces_parallel`. One loop for both, so that the two do the
-    same arithmetic."""
-    position, radius = motion.position, bodies.radius
-    force, torque, dashpot, reported, sums = loads_on
-    n = position.shape[0]
-    e_normal = e_tangential = e_rolling = 0.0
-    loss_friction = loss_rolling = revealed = 0.0
-    still = (0.0, 0.0, 0.0)
-    for c in range(first, last):
-        i = candidates.i[c]
-        p = candidates.partner[c]
-        sphere = c < candidates.pair_count
-        bond = candidates.bond[c]
-        if bond >= 0 and intact[bond]:
-            # an intact bond replaces the contact of its pair (interactions.live_pairs)
-            if not direct:
-                kinds[c] = 0
-            continue
-        normal = still
-        # -------------------------------------------- geometry.sphere_pair / sphere_wall
-        if sphere:
-            separation = (position[p, 0] - position[i, 0], position[p, 1] - position[i, 1],
-                          position[p, 2] - position[i, 2])
-            reach = radius[i] + radius[p]
-            if dot(separation, separation) > reach * reach * (1.0 + 1e-9):
-                gap = 1.0  # clearly apart (the exact gap would be > 0 too): no contact
-            else:
-                normal, _, gap = sphere_pair(separation, radius[i], radius[p])
-        else:
-            k = p - n
-            normal, _, gap = sphere_wall(_row(position, i), radius[i],
-                                         _row(bodies.wall_point, k), _row(bodies.wall_normal, k))
-        found = touching[c]
-        if not gap < 0.0:
-            if not direct:
-                kinds[c] = 0
-            if found:
-                # a spring of the previous step whose bodies no longer touch: deleted
-                if direct:
-                    loss_friction += history[c, H_T_ENERGY]
-                    loss_rolling += history[c, H_R_ENERGY]
-                else:
-                    kinds[c] = 2
-                    buffer[c, W_ENERGIES + 3] = history[c, H_T_ENERGY]
-                    buffer[c, W_ENERGIES + 5] = history[c, H_R_ENERGY]
-                touching[c] = False
-                for col in range(H_COLUMNS):
-                    history[c, col] = 0.0
-            continue
-        overlap = -gap
-        # -------------------------------------------- materials: R*, m*, E*, G*
-        constants = candidates.constants
-        r_star, m_star = constants[c, 0], constants[c, 1]
-        e_star, g_star = constants[c, 2], constants[c, 3]
-        velocity_i, spin_i = _half_step(motion, i, derived, dt)
-        if sphere:
-            radius_p = radius[p]
-            velocity_p, spin_p = _half_step(motion, p, derived, dt)
-        else:
-            radius_p = 0.0
-            velocity_p = spin_p = still
-        lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius[i], radius_p,
-                                                        overlap)
-        if found:
-            previous_normal = _row(history, c)
-            previous_spring = (history[c, H_FORCE], history[c, H_FORCE + 1],
-                               history[c, H_FORCE + 2])
-            previous_stiffness = history[c, H_K_T]
-            previous_moment = (history[c, H_MOMENT], history[c, H_MOMENT + 1],
-                               history[c, H_MOMENT + 2])
-        else:
-            previous_normal, previous_spring, previous_stiffness = normal, still, 0.0
-            previous_moment = still
-        # -------------------------------------------- the law (contact.contact_response)
-        r = contact_response(law, dt, overlap, normal, r_star, m_star, e_star, g_star, lever_i,
-                             lever_p, velocity_i, spin_i, velocity_p, spin_p, previous_normal,
-                             previous_spring, previous_stiffness, previous_moment, report)
-        # a bond broke between overlapping spheres: the contact it uncovers starts with that
-        # overlap, its elastic energy booked against the breakage (interactions)
-        uncovered = bond >= 0 and not found
-        if direct:
-            e_normal += r.normal_energy
-            if uncovered:
-                revealed += r.normal_energy
-            e_tangential += r.tangential_energy
-            e_rolling += r.rolling_energy
-            loss_friction += r.friction_rescale_loss
-            loss_friction += r.friction_slip_loss
-            loss_rolling += r.rolling_rescale_loss
-            loss_rolling += r.rolling_slip_loss
-        else:
-            e = W_ENERGIES
-            buffer[c, e] = r.normal_energy
-            buffer[c, e + 1] = r.tangential_energy
-            buffer[c, e + 2] = r.rolling_energy
-            buffer[c, e + 3] = r.friction_rescale_loss
-            buffer[c, e + 4] = r.friction_slip_loss
-            buffer[c, e + 5] = r.rolling_rescale_loss
-            buffer[c, e + 6] = r.rolling_slip_loss
-            buffer[c, e + 7] = 1.0 if uncovered else 0.0
-        # -------------------------------------------- history (in place)
-        touching[c] = True
-        for a in range(3):
-            history[c, H_NORMAL + a] = normal[a]
-            history[c, H_FORCE + a] = r.spring[a]
-            history[c, H_MOMENT + a] = r.rolling_moment[a]
-        history[c, H_K_T] = r.tangential_stiffness
-        history[c, H_T_ENERGY] = r.tangential_energy
-        history[c, H_R_ENERGY] = r.rolling_energy
-        # -------------------------------------------- loads onto the spheres (contact_loads)
-        on_p, on_i, torque_p = contact_loads(r.normal_force, r.tangential_force, r.rolling_moment,
-                                             normal, arm_i, arm_p)
-        # the dashpots' share: normal + sticking tangential dashpot, and a sliding contact's
-        # tangential dashpot (interactions: the "contact_damping" and "friction" dashpots)
-        d_p, d_i, d_torque_p = contact_loads(r.normal_dashpot, r.sticking_dashpot, still, normal,
-                                             arm_i, arm_p)
-        s_p, s_i, s_torque_p = contact_loads(0.0, r.sliding_dashpot, still, normal, arm_i,
-                                             arm_p)
-        shown = still
-        if report:
-            gap_out, fn_out, ft_out, fx_out, fy_out, fz_out = tables
-            gap_out[c] = gap
-            fn_out[c] = r.reported_normal_force
-            ft_out[c] = geometry.norm(r.reported_tangential_force)
-            shown = contact_loads(r.reported_normal_force, r.reported_tangential_force, still,
-                                  normal, arm_i, arm_p)[0]
-            # the force on i by the partner: the reaction of the one on the partner
-            fx_out[c], fy_out[c], fz_out[c] = -shown[0], -shown[1], -shown[2]
-        if direct:
-            _subtract_row(force, i, on_p)
-            _add_to_row(torque, i, 0, on_i)
-            if sphere:
-                _add_to_row(force, p, 0, on_p)
-                _add_to_row(torque, p, 0, torque_p)
-            _subtract_from_row(dashpot, i, 0, d_p)
-            _add_to_row(dashpot, i, 3, d_i)
-            _subtract_from_row(dashpot, i, 6, s_p)
-            _add_to_row(dashpot, i, 9, s_i)
-            if sphere:
-                _add_to_row(dashpot, p, 0, d_p)
-                _add_to_row(dashpot, p, 3, d_torque_p)
-                _add_to_row(dashpot, p, 6, s_p)
-                _add_to_row(dashpot, p, 9, s_torque_p)
-            if report:
-                _subtract_row(reported, i, shown)
-                if sphere:
-                    _add_to_row(reported, p, 0, shown)
-        else:
-            kinds[c] = 1
-            for a in range(3):
-                buffer[c, a] = on_p[a]
-                buffer[c, 3 + a] = on_i[a]
-                buffer[c, 6 + a] = torque_p[a]
-                buffer[c, 9 + a] = d_p[a]
-                buffer[c, 12 + a] = d_i[a]
-                buffer[c, 15 + a] = d_torque_p[a]
-                buffer[c, 18 + a] = s_p[a]
-                buffer[c, 21 + a] = s_i[a]
-                buffer[c, 24 + a] = s_torque_p[a]
-                buffer[c, 27 + a] = shown[a]
-    if direct:
-        sums[S_NORMAL] = e_normal
-        sums[S_TANGENTIAL] = e_tangential
-        sums[S_ROLLING] = e_rolling
-        sums[S_FRICTION_LOSS] = loss_friction
-        sums[S_ROLLING_LOSS] = loss_rolling
-        sums[S_REVEALED] = revealed
+#: what a candidate is at this step (:func:`_contact_loop`): apart or held by an intact bond, a
+#: touching contact, a spring of the last step whose bodies separated (deleted, its energy lost)
+APART, TOUCHING, SEPARATED = 0, 1, 2
+#: a candidate's energies, in this order: normal, tangential and rolling elastic energy, the
+#: friction losses (rescaling, slip), the rolling losses (rescaling, slip), and 1.0 if a broken
+#: bond uncovered the contact (else 0.0); a separated spring's lost energies are in the
+#: rescaling entries
+E_NORMAL, E_TANGENTIAL, E_ROLLING, E_FRICTION, E_SLIP, E_ROLLING_LOSS, E_ROLLING_SLIP = range(7)
+E_UNCOVERED, E_SIZE = 7, 8
+#: the two passes of a partition (:func:`contact_forces_parallel`): its cross pairs' laws into
+#: the buffer; its spheres' loads
+CROSS_PASS, LOADS_PASS = 1, 2
+_NONE = (0.0, 0.0, 0.0)
+_NO_LOADS = (_NONE, _NONE, _NONE, _NONE, _NONE, _NONE, _NONE, _NONE, _NONE, _NONE)
+_NO_ENERGIES = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+_NO_SUMS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
+
+@njit(**_JIT)
+def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, history, touching,
+                  intact, loads_on, report, tables, work):
+    """One pass (``stage``: CROSS_PASS or LOADS_PASS) of partition t of the spheres
+    (``work``: fast.partitions; :func:`contact_forces_parallel` says what the passes do).
+
+    Each candidate evaluated here: the law (contact.contact_response) of a touching contact,
+    its history row and table values written in place (row c only), giving its ``kind``
+    (APART, TOUCHING, SEPARATED), its ``loads`` — ten vectors: the force on the partner, the
+    torques on i and on the partner (contact.contact_loads), the same three of the normal +
+    sticking dashpots' share, of the sliding dashpot's share, and the reported force on the
+    partner (zero unless ``report``) — and its ``energies`` (E_* entries). Every candidate's law
+    runs in this one loop, so that all do the same arithmetic, and the arrays are taken once
+    per pass (a call per candidate would count references to each of them)."""
+    parts, pair_start, wall_start, cross, cross_start, buffer, blocks = work[:7]
+    position, radius = motion.position, bodies.radius
+    force, torque, dashpot, reported = loads_on[0], loads_on[1], loads_on[2], loads_on[3]
+    gap_out, fn_out, ft_out, fx_out, fy_out, fz_out = tables
+    cand_i, cand_partner, bond_of, constants = (candidates.i, candidates.partner,
+                                                candidates.bond, candidates.constants)
+    n = position.shape[0]
+    end_sphere = parts[t + 1]
+    loads_pass = stage == LOADS_PASS
+    q = cross_start[t]
+    if loads_pass:
+        # what the cross pairs of the earlier partitions put on this partition's spheres:
+        # each sphere's first additions in the serial order (their sphere i comes first)
+        for k in range(cross_start[t]):
+            p = cand_partner[cross[k]]
+            if parts[t] <= p < end_sphere and buffer[k, W_KIND] == TOUCHING:
+                loads = _stored(buffer, k)[1]
+                _load_partner(force, torque, dashpot, p, loads)
+                if report:
+                    _add_to_row(reported, p, 0, loads[9])
+        pair_count = pair_start[t + 1] - pair_start[t]
+        count = pair_count + wall_start[t + 1] - wall_start[t]
+    else:
+        pair_count = count = cross_start[t + 1] - cross_start[t]
+    block = -1
+    running = _NO_SUMS  # the block's energy sums so far (T_* entries)
+    for item in range(count):
+        if not loads_pass:
+            q = cross_start[t] + item
+            c = cross[q]
+        elif item < pair_count:
+            c = pair_start[t] + item
+        else:
+            c = wall_start[t] + item - pair_count
+        i = cand_i[c]
+        p = cand_partner[c]
+        sphere = c < candidates.pair_count
+        if loads_pass and (i // BLOCK != block or item == pair_count):
+            # a block's energies: its sphere pairs, then its sphere–wall pairs (BLOCK)
+            if block >= 0:
+                _add_block(blocks, block, running)
+            block = i // BLOCK
+            running = _NO_SUMS
+        if loads_pass and sphere and p >= end_sphere:
+            # a cross pair: its law ran in the cross pass
+            kind, loads, energies = _stored(buffer, q)
+            q += 1
+            if kind != APART:
+                running = _added(running, energies)
+            if kind == TOUCHING:
+                _load_sphere_i(force, torque, dashpot, i, loads)
+                if report:
+                    _subtract_row(reported, i, loads[9])
+            continue
+        if bond_of[c] >= 0 and intact[bond_of[c]]:
+            # an intact bond replaces the contact of its pair (interactions.live_pairs)
+            if not loads_pass:
+                _store(buffer, q, APART, _NO_LOADS, _NO_ENERGIES)
+        else:
+            bond = bond_of[c]
+            normal = _NONE
+            # ---------------------------------------- geometry.sphere_pair / sphere_wall
+            if sphere:
+                separation = (position[p, 0] - position[i, 0], position[p, 1] - position[i, 1],
+                              position[p, 2] - position[i, 2])
+                reach = radius[i] + radius[p]
+                if dot(separation, separation) > reach * reach * (1.0 + 1e-9):
+                    gap = 1.0  # clearly apart (the exact gap would be > 0 too): no contact
+                else:
+                    normal, _, gap = sphere_pair(separation, radius[i], radius[p])
+            else:
+                w = p - n
+                normal, _, gap = sphere_wall(_row(position, i), radius[i],
+                                             _row(bodies.wall_point, w),
+                                             _row(bodies.wall_normal, w))
+            found = touching[c]
+            if not gap < 0.0:
+                if found:
+                    # a spring of the previous step whose bodies no longer touch: deleted
+                    lost = (0.0, 0.0, 0.0, history[c, H_T_ENERGY], 0.0, history[c, H_R_ENERGY],
+                            0.0, 0.0)
+                    touching[c] = False
+                    for col in range(H_COLUMNS):
+                        history[c, col] = 0.0
+                    if loads_pass:
+                        running = _added(running, lost)
+                    else:
+                        _store(buffer, q, SEPARATED, _NO_LOADS, lost)
+                elif not loads_pass:
+                    _store(buffer, q, APART, _NO_LOADS, _NO_ENERGIES)
+            else:
+                overlap = -gap
+                # ------------------------------------ materials: R*, m*, E*, G*
+                r_star, m_star = constants[c, 0], constants[c, 1]
+                e_star, g_star = constants[c, 2], constants[c, 3]
+                velocity_i, spin_i = _half_step(motion, i, derived, dt)
+                if sphere:
+                    radius_p = radius[p]
+                    velocity_p, spin_p = _half_step(motion, p, derived, dt)
+                else:
+                    radius_p = 0.0
+                    velocity_p = spin_p = _NONE
+                lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius[i],
+                                                                radius_p, overlap)
+                if found:
+                    previous_normal = _row(history, c)
+                    previous_spring = (history[c, H_FORCE], history[c, H_FORCE + 1],
+                                       history[c, H_FORCE + 2])
+                    previous_stiffness = history[c, H_K_T]
+                    previous_moment = (history[c, H_MOMENT], history[c, H_MOMENT + 1],
+                                       history[c, H_MOMENT + 2])
+                else:
+                    previous_normal, previous_spring, previous_stiffness = normal, _NONE, 0.0
+                    previous_moment = _NONE
+                # ------------------------------------ the law (contact.contact_response)
+                r = contact_response(law, dt, overlap, normal, r_star, m_star, e_star, g_star,
+                                     lever_i, lever_p, velocity_i, spin_i, velocity_p, spin_p,
+                                     previous_normal, previous_spring, previous_stiffness,
+                                     previous_moment, report)
+                # a bond broke between overlapping spheres: the contact it uncovers starts with
+                # that overlap, its elastic energy booked against the breakage (interactions)
+                uncovered = 1.0 if bond >= 0 and not found else 0.0
+                energies = (r.normal_energy, r.tangential_energy, r.rolling_energy,
+                            r.friction_rescale_loss, r.friction_slip_loss,
+                            r.rolling_rescale_loss, r.rolling_slip_loss, uncovered)
+                # ------------------------------------ history (in place)
+                touching[c] = True
+                for a in range(3):
+                    history[c, H_NORMAL + a] = normal[a]
+                    history[c, H_FORCE + a] = r.spring[a]
+                    history[c, H_MOMENT + a] = r.rolling_moment[a]
+                history[c, H_K_T] = r.tangential_stiffness
+                history[c, H_T_ENERGY] = r.tangential_energy
+                history[c, H_R_ENERGY] = r.rolling_energy
+                # ------------------------------------ loads (contact_loads)
+                on_p, on_i, torque_p = contact_loads(r.normal_force, r.tangential_force,
+                                                     r.rolling_moment, normal, arm_i, arm_p)
+                # the dashpots' share: normal + sticking tangential dashpot, and a sliding
+                # contact's tangential dashpot (interactions: "contact_damping", "friction")
+                d_p, d_i, d_torque_p = contact_loads(r.normal_dashpot, r.sticking_dashpot,
+                                                     _NONE, normal, arm_i, arm_p)
+                s_p, s_i, s_torque_p = contact_loads(0.0, r.sliding_dashpot, _NONE, normal,
+                                                     arm_i, arm_p)
+                shown = _NONE
+                if report:
+                    gap_out[c] = gap
+                    fn_out[c] = r.reported_normal_force
+                    ft_out[c] = geometry.norm(r.reported_tangential_force)
+                    shown = contact_loads(r.reported_normal_force, r.reported_tangential_force,
+                                          _NONE, normal, arm_i, arm_p)[0]
+                    # the force on i by the partner: the reaction of the one on the partner
+                    fx_out[c], fy_out[c], fz_out[c] = -shown[0], -shown[1], -shown[2]
+                loads = (on_p, on_i, torque_p, d_p, d_i, d_torque_p, s_p, s_i, s_torque_p,
+                         shown)
+                if not loads_pass:
+                    _store(buffer, q, TOUCHING, loads, energies)
+                    continue
+                running = _added(running, energies)
+                _load_sphere_i(force, torque, dashpot, i, loads)
+                if report:
+                    _subtract_row(reported, i, shown)
+                if sphere:
+                    _load_partner(force, torque, dashpot, p, loads)
+                    if report:
+                        _add_to_row(reported, p, 0, shown)
+    if loads_pass and block >= 0:
+        _add_block(blocks, block, running)
+
+
+@njit(**_INLINE)
+def _added(running, energies):
+    """A block's energy sums (T_* entries) with a candidate's energies (E_* entries) added."""
+    revealed = running[T_REVEALED]
+    if energies[E_UNCOVERED] != 0.0:
+        revealed += energies[E_NORMAL]
+    return (running[T_NORMAL] + energies[E_NORMAL],
+            running[T_TANGENTIAL] + energies[E_TANGENTIAL],
+            running[T_ROLLING] + energies[E_ROLLING],
+            running[T_LOSS_FRICTION] + energies[E_FRICTION] + energies[E_SLIP],
+            running[T_LOSS_ROLLING] + energies[E_ROLLING_LOSS] + energies[E_ROLLING_SLIP],
+            revealed)
+
+
+@njit(**_INLINE)
+def _load_sphere_i(force, torque, dashpot, i, loads):
+    """A touching candidate's loads added to its sphere i: the reaction of the force on the
+    partner, the torque on i, the dashpots' shares of the two."""
+    on_p, on_i, _, d_p, d_i, _, s_p, s_i, _, _ = loads
+    _subtract_row(force, i, on_p)
+    _add_to_row(torque, i, 0, on_i)
+    _subtract_from_row(dashpot, i, 0, d_p)
+    _add_to_row(dashpot, i, 3, d_i)
+    _subtract_from_row(dashpot, i, 6, s_p)
+    _add_to_row(dashpot, i, 9, s_i)
+
+
+@njit(**_INLINE)
+def _load_partner(force, torque, dashpot, p, loads):
+    """A touching sphere pair's loads added to its partner sphere p."""
+    _, _, torque_p, d_p, _, d_torque_p, s_p, _, s_torque_p, _ = loads
+    _add_to_row(force, p, 0, loads[0])
+    _add_to_row(torque, p, 0, torque_p)
+    _add_to_row(dashpot, p, 0, d_p)
+    _add_to_row(dashpot, p, 3, d_torque_p)
+    _add_to_row(dashpot, p, 6, s_p)
+    _add_to_row(dashpot, p, 9, s_torque_p)
 
 
 @njit(**_JIT)
@@ -462,18 +541,59 @@ def pair_constants(cand_i, cand_partner, bodies):
     return out
 
 
-#: entries of the running sums of the contact loop (sums' S_NORMAL..S_REVEALED, in that order)
+#: spheres per block of the energy sums: each block's candidates are summed in candidate
+#: order (its sphere pairs, then its sphere–wall pairs), and the blocks' sums in block order
+#: (:func:`_summed_blocks`), whatever the partition; a partition is whole blocks
+BLOCK = 64
+#: entries of a block's sums (sums' S_NORMAL..S_REVEALED, in that order)
 T_NORMAL, T_TANGENTIAL, T_ROLLING, T_LOSS_FRICTION, T_LOSS_ROLLING, T_REVEALED, T_SIZE = range(7)
-#: columns of contact_forces_parallel's per-candidate buffer: the loads (force on the partner,
-#: torques on i and on the partner, the normal + sticking dashpot's share of the three, the
-#: sliding dashpot's, the reported force on the partner: ten vectors) and the energies (the
-#: normal, tangential and rolling energy, the friction losses (rescale, slip), the rolling losses
-#: (rescale, slip), and 1 if a broken bond uncovered the contact)
-W_LOADS, W_ENERGIES, W_COLUMNS = 0, 30, 38
+#: columns of a buffered candidate (a cross pair of contact_forces_parallel's first pass): its
+#: ten load vectors, its E_SIZE energies, its kind
+W_ENERGIES = 30
+W_KIND = W_ENERGIES + E_SIZE
+W_COLUMNS = W_KIND + 1
 
 
 @njit(**_INLINE)
-def _store_sums(sums, totals):
+def _store(buffer, q, kind, loads, energies):
+    for v in range(10):
+        for a in range(3):
+            buffer[q, 3 * v + a] = loads[v][a]
+    for e in range(E_SIZE):
+        buffer[q, W_ENERGIES + e] = energies[e]
+    buffer[q, W_KIND] = kind
+
+
+@njit(**_INLINE)
+def _vector(buffer, q, v):
+    return buffer[q, 3 * v], buffer[q, 3 * v + 1], buffer[q, 3 * v + 2]
+
+
+@njit(**_INLINE)
+def _stored(buffer, q):
+    loads = (_vector(buffer, q, 0), _vector(buffer, q, 1), _vector(buffer, q, 2),
+             _vector(buffer, q, 3), _vector(buffer, q, 4), _vector(buffer, q, 5),
+             _vector(buffer, q, 6), _vector(buffer, q, 7), _vector(buffer, q, 8),
+             _vector(buffer, q, 9))
+    e = W_ENERGIES
+    energies = (buffer[q, e], buffer[q, e + 1], buffer[q, e + 2], buffer[q, e + 3],
+                buffer[q, e + 4], buffer[q, e + 5], buffer[q, e + 6], buffer[q, e + 7])
+    return int(buffer[q, W_KIND]), loads, energies
+
+
+@njit(**_INLINE)
+def _add_block(blocks, block, running):
+    for e in range(T_SIZE):
+        blocks[block, e] += running[e]
+
+
+@njit(**_JIT)
+def _summed_blocks(blocks, sums):
+    """The blocks' energy sums added in block order into ``sums`` (S_NORMAL..S_REVEALED)."""
+    totals = np.zeros(T_SIZE)
+    for b in range(blocks.shape[0]):
+        for e in range(T_SIZE):
+            totals[e] += blocks[b, e]
     sums[S_NORMAL] = totals[T_NORMAL]
     sums[S_TANGENTIAL] = totals[T_TANGENTIAL]
     sums[S_ROLLING] = totals[T_ROLLING]
@@ -483,11 +603,21 @@ def _store_sums(sums, totals):
 
 
 @njit(**_JIT)
+def single_partition(cand_i, pair_count, n):
+    """The ``work`` of one partition holding every sphere (no cross pairs): what the serial
+    :func:`contact_forces` runs."""
+    count = cand_i.shape[0]
+    return (np.array([0, n]), np.array([0, pair_count]), np.array([pair_count, count]),
+            np.zeros(0, np.int64), np.zeros(2, np.int64), np.zeros((0, W_COLUMNS)),
+            np.zeros(((n + BLOCK - 1) // BLOCK, T_SIZE)), np.zeros((0, K_SIZE)))
+
+
+@njit(**_JIT)
 def contact_forces(candidates, bodies, law, motion, derived, dt, history, touching, intact,
                    loads_on, report, tables):
     """interactions.contact_forces over every candidate (no liquid bridges; a pair held by an
-    intact bond has no contact), in place, serially (:func:`contact_forces_parallel` spreads
-    the same work over threads, with the same numbers).
+    intact bond has no contact), in place, serially: one partition of
+    :func:`contact_forces_parallel`, with the same numbers.
 
     ``candidates`` (i, partner, pair_count, bond, constants), ``bodies`` (radius and the
     per-body mixing arrays, walls), ``law`` (contact.LawConstants), ``motion`` (position,
@@ -504,34 +634,10 @@ def contact_forces(candidates, bodies, law, motion, derived, dt, history, touchi
     separated is deleted, its energy lost); ``sums`` (S_*): the elastic energies and the losses.
     With ``report``: for touching candidates, the gap and the table's fn and |ft| into
     ``tables`` and the reported force added to ``reported`` (zeroed by the caller)."""
-    _contact_loop(0, candidates.i.shape[0], candidates, bodies, law, motion, derived, dt,
-                  history, touching, intact, loads_on, report, tables, True,
-                  np.zeros(0, np.int8), np.zeros((0, W_COLUMNS)))
-
-
-@njit(**_JIT)
-def incidence(cand_i, cand_partner, pair_count, n):
-    """For each sphere, its candidates in increasing order, as (start (N+1,), entries): an
-    entry is 2c for the candidates where the sphere is i, 2c + 1 where it is the partner."""
-    start = np.zeros(n + 1, dtype=np.int64)
-    count = cand_i.shape[0]
-    for c in range(count):
-        start[cand_i[c] + 1] += 1
-        if c < pair_count:
-            start[cand_partner[c] + 1] += 1
-    for s in range(n):
-        start[s + 1] += start[s]
-    entries = np.empty(start[n], dtype=np.int64)
-    fill = start[:-1].copy()
-    for c in range(count):
-        s = cand_i[c]
-        entries[fill[s]] = 2 * c
-        fill[s] += 1
-        if c < pair_count:
-            s = cand_partner[c]
-            entries[fill[s]] = 2 * c + 1
-            fill[s] += 1
-    return start, entries
+    work = single_partition(candidates.i, candidates.pair_count, motion.position.shape[0])
+    _contact_loop(0, LOADS_PASS, candidates, bodies, law, motion, derived, dt, history, touching,
+                  intact, loads_on, report, tables, work)
+    _summed_blocks(work[6], loads_on[4])
 
 
 def set_threads(count: int) -> None:
@@ -540,95 +646,29 @@ def set_threads(count: int) -> None:
         numba.set_num_threads(count)
 
 
-#: candidates (and spheres) per task of contact_forces_parallel: small enough to balance two
-#: to a few threads, large enough that a task costs far more than handing it out
-CHUNK = 2048
-
-
-@njit(**_JIT)
-def _contact_rows(first, last, candidates, bodies, law, motion, derived, dt, history, touching,
-                  intact, report, tables, loads_on, kinds, buffer):
-    """The contact loop for candidates first..last−1, their loads and energies into
-    ``buffer``."""
-    _contact_loop(first, last, candidates, bodies, law, motion, derived, dt, history, touching,
-                  intact, loads_on, report, tables, False, kinds, buffer)
-
-
-@njit(**_JIT)
-def _sphere_loads(first, last, loads_on, report, kinds, buffer, start, entries):
-    """Spheres first..last−1: the buffered loads of their touching candidates added in
-    candidate order (the order of the serial loop's additions to each sphere)."""
-    force, torque, dashpot, reported = loads_on[0], loads_on[1], loads_on[2], loads_on[3]
-    for s in range(first, last):
-        for q in range(start[s], start[s + 1]):
-            c = entries[q] >> 1
-            if kinds[c] != 1:
-                continue
-            if entries[q] & 1:  # s is the partner
-                for a in range(3):
-                    force[s, a] += buffer[c, a]
-                    torque[s, a] += buffer[c, 6 + a]
-                    dashpot[s, a] += buffer[c, 9 + a]
-                    dashpot[s, 3 + a] += buffer[c, 15 + a]
-                    dashpot[s, 6 + a] += buffer[c, 18 + a]
-                    dashpot[s, 9 + a] += buffer[c, 24 + a]
-                    if report:
-                        reported[s, a] += buffer[c, 27 + a]
-            else:
-                for a in range(3):
-                    force[s, a] -= buffer[c, a]
-                    torque[s, a] += buffer[c, 3 + a]
-                    dashpot[s, a] -= buffer[c, 9 + a]
-                    dashpot[s, 3 + a] += buffer[c, 12 + a]
-                    dashpot[s, 6 + a] -= buffer[c, 18 + a]
-                    dashpot[s, 9 + a] += buffer[c, 21 + a]
-                    if report:
-                        reported[s, a] -= buffer[c, 27 + a]
-
-
-@njit(**_JIT)
-def _buffered_sums(kinds, buffer, sums):
-    """The buffered energies summed in candidate order, as the serial loop adds them."""
-    totals = np.zeros(T_SIZE)
-    e = W_ENERGIES
-    for c in range(kinds.shape[0]):
-        kind = kinds[c]
-        if kind == 2:
-            totals[T_LOSS_FRICTION] += buffer[c, e + 3]
-            totals[T_LOSS_ROLLING] += buffer[c, e + 5]
-        elif kind == 1:
-            totals[T_NORMAL] += buffer[c, e]
-            if buffer[c, e + 7] != 0.0:
-                totals[T_REVEALED] += buffer[c, e]
-            totals[T_TANGENTIAL] += buffer[c, e + 1]
-            totals[T_ROLLING] += buffer[c, e + 2]
-            totals[T_LOSS_FRICTION] += buffer[c, e + 3]
-            totals[T_LOSS_FRICTION] += buffer[c, e + 4]
-            totals[T_LOSS_ROLLING] += buffer[c, e + 5]
-            totals[T_LOSS_ROLLING] += buffer[c, e + 6]
-    _store_sums(sums, totals)
-
-
 @njit(**_PARALLEL)
 def contact_forces_parallel(candidates, bodies, law, motion, derived, dt, history, touching,
                             intact, loads_on, report, tables, work):
-    """:func:`contact_forces` on the threads numba runs, with the same result to the last bit
-    for any number of threads: each candidate's law runs once, in tasks of CHUNK candidates
-    (``prange``), its loads and energies into its row of ``work`` = (kind (C,), buffer
-    (C, W_COLUMNS), the :func:`incidence` of the list); then each sphere adds its candidates'
-    loads in candidate order (tasks of spheres), and the energies are summed in candidate
-    order — the order of the serial loop's additions."""
-    kinds, buffer, start, entries = work
-    count = candidates.i.shape[0]
-    for task in prange((count + CHUNK - 1) // CHUNK):
-        _contact_rows(task * CHUNK, min(count, (task + 1) * CHUNK), candidates, bodies, law,
-                      motion, derived, dt, history, touching, intact, report, tables, loads_on,
-                      kinds, buffer)
-    n = motion.position.shape[0]
-    for task in prange((n + CHUNK - 1) // CHUNK):
-        _sphere_loads(task * CHUNK, min(n, (task + 1) * CHUNK), loads_on, report, kinds,
-                      buffer, start, entries)
-    _buffered_sums(kinds, buffer, loads_on[4])
+    """:func:`contact_forces` on the threads numba runs, one partition of the spheres each,
+    with the same result to the last bit for any partition and number of threads.
+
+    ``work`` (fast.Driver._work): the partitions' first spheres ``parts`` (whole BLOCKs, about
+    the same number of candidates each), where their sphere pairs and sphere–wall pairs start
+    in the list, the *cross* pairs (a sphere pair whose partner lies beyond the partition of
+    its sphere i, sorted) and where each partition's start, their buffer, the blocks' sums.
+    A thread adds loads to its own spheres only: first pass, each partition's cross pairs'
+    laws into the buffer; second pass, each partition's loads (:func:`_contact_loop`),
+    every sphere's in the order of the serial loop; then the blocks' energy sums in order."""
+    parts, blocks = work[0], work[6]
+    blocks[:] = 0.0
+    count = parts.shape[0] - 1
+    for t in prange(count):
+        _contact_loop(t, CROSS_PASS, candidates, bodies, law, motion, derived, dt, history,
+                      touching, intact, loads_on, report, tables, work)
+    for t in prange(count):
+        _contact_loop(t, LOADS_PASS, candidates, bodies, law, motion, derived, dt, history,
+                      touching, intact, loads_on, report, tables, work)
+    _summed_blocks(blocks, loads_on[4])
 
 
 @njit(**_JIT)
@@ -816,60 +856,111 @@ def kick(dt, fuse_drift, motion, loads_on, inertia, gravity, applied, has_loads,
     out[O_FRICTION] = -p_slide
 
 
+#: entries of a block's row in the kick's sums (:func:`kick_plain`): the dashpots' powers, the
+#: largest squared displacement, 1.0 if a position or velocity is not finite
+K_DAMPING, K_FRICTION, K_MOVED, K_BAD, K_SIZE = range(5)
+
+
 @njit(**_JIT)
-def kick_plain(dt, fuse_drift, motion, loads_on, inertia, gravity, reference, out):
-    """:func:`kick` without loads and global damping (then the same arithmetic), written
-    without branches in the loop — fixed spheres have zero inverse mass and inertia, so their
-    accelerations are 0 — which makes it about twice as fast; ``out`` as :func:`kick` (the
-    damping and external powers are 0; out[O_CHECK] is inf if a position or velocity is not
-    finite, else 0)."""
+def _kick_blocks(first, last, dt, fuse_drift, motion, loads_on, inertia, gravity, reference,
+                 blocks):
+    """:func:`kick_plain` for the spheres first..last−1 (whole BLOCKs but the last), each
+    block's sums into its row of ``blocks`` (K_* entries)."""
     position, velocity, spin, acc, ang = motion
     force, torque, dashpot = loads_on[0], loads_on[1], loads_on[2]
     g0, g1, g2 = gravity[0], gravity[1], gravity[2]
-    largest = 0.0
+    for block in range(first // BLOCK, (last + BLOCK - 1) // BLOCK):
+        largest = 0.0
+        bad = False
+        p_dash = 0.0
+        p_slide = 0.0
+        for s in range(block * BLOCK, min(last, (block + 1) * BLOCK)):
+            inv_m = inertia.inverse_mass[s]
+            inv_i = inertia.inverse_inertia[s]
+            m = inertia.mass[s]
+            moved = 0.0
+            for a in range(3):
+                g = g0 if a == 0 else (g1 if a == 1 else g2)
+                vh = half_kick(velocity[s, a], acc[s, a], dt)
+                wh = half_kick(spin[s, a], ang[s, a], dt)
+                an = (force[s, a] + m * g) * inv_m
+                bn = torque[s, a] * inv_i
+                v = half_kick(vh, an, dt)
+                w = half_kick(wh, bn, dt)
+                p_dash += dashpot[s, a] * v + dashpot[s, 3 + a] * w
+                p_slide += dashpot[s, 6 + a] * v + dashpot[s, 9 + a] * w
+                dashpot[s, a] = 0.0
+                dashpot[s, 3 + a] = 0.0
+                dashpot[s, 6 + a] = 0.0
+                dashpot[s, 9 + a] = 0.0
+                x = position[s, a]
+                y = x + v + w
+                bad |= y - y != 0.0  # inf or nan
+                velocity[s, a] = v
+                spin[s, a] = w
+                acc[s, a] = an
+                ang[s, a] = bn
+                force[s, a] = 0.0
+                torque[s, a] = 0.0
+                if fuse_drift:
+                    x = drift_by(x, half_kick(v, an, dt), dt)
+                    position[s, a] = x
+                    d = x - reference[s, a]
+                    moved += d * d
+            largest = largest if largest >= moved else moved
+        blocks[block, K_DAMPING] = p_dash
+        blocks[block, K_FRICTION] = p_slide
+        blocks[block, K_MOVED] = largest
+        blocks[block, K_BAD] = 1.0 if bad else 0.0
+
+
+@njit(**_JIT)
+def _kick_totals(blocks, out):
+    p_dash = p_slide = largest = 0.0
     bad = False
-    p_dash = 0.0
-    p_slide = 0.0
-    for s in range(position.shape[0]):
-        inv_m = inertia.inverse_mass[s]
-        inv_i = inertia.inverse_inertia[s]
-        m = inertia.mass[s]
-        moved = 0.0
-        for a in range(3):
-            g = g0 if a == 0 else (g1 if a == 1 else g2)
-            vh = half_kick(velocity[s, a], acc[s, a], dt)
-            wh = half_kick(spin[s, a], ang[s, a], dt)
-            an = (force[s, a] + m * g) * inv_m
-            bn = torque[s, a] * inv_i
-            v = half_kick(vh, an, dt)
-            w = half_kick(wh, bn, dt)
-            p_dash += dashpot[s, a] * v + dashpot[s, 3 + a] * w
-            p_slide += dashpot[s, 6 + a] * v + dashpot[s, 9 + a] * w
-            dashpot[s, a] = 0.0
-            dashpot[s, 3 + a] = 0.0
-            dashpot[s, 6 + a] = 0.0
-            dashpot[s, 9 + a] = 0.0
-            x = position[s, a]
-            y = x + v + w
-            bad |= y - y != 0.0  # inf or nan
-            velocity[s, a] = v
-            spin[s, a] = w
-            acc[s, a] = an
-            ang[s, a] = bn
-            force[s, a] = 0.0
-            torque[s, a] = 0.0
-            if fuse_drift:
-                x = drift_by(x, half_kick(v, an, dt), dt)
-                position[s, a] = x
-                d = x - reference[s, a]
-                moved += d * d
-        largest = largest if largest >= moved else moved
+    for block in range(blocks.shape[0]):
+        p_dash += blocks[block, K_DAMPING]
+        p_slide += blocks[block, K_FRICTION]
+        largest = max(largest, blocks[block, K_MOVED])
+        bad |= blocks[block, K_BAD] != 0.0
     out[O_GLOBAL] = 0.0
     out[O_EXTERNAL] = 0.0
     out[O_MOVED] = largest
     out[O_CHECK] = math.inf if bad else 0.0
     out[O_DAMPING] = -p_dash
     out[O_FRICTION] = -p_slide
+
+
+@njit(**_JIT)
+def kick_plain(dt, fuse_drift, motion, loads_on, inertia, gravity, reference, out):
+    """:func:`kick` without loads and global damping (then the same arithmetic), written
+    without branches in the loop — fixed spheres have zero inverse mass and inertia, so their
+    accelerations are 0 — which makes it about twice as fast; ``out`` as :func:`kick` (the
+    damping and external powers are 0; out[O_CHECK] is inf if a position or velocity is not
+    finite, else 0). The dashpots' powers are summed by BLOCK, then the blocks in order, as
+    :func:`kick_plain_parallel` sums them."""
+    n = motion.position.shape[0]
+    blocks = np.empty(((n + BLOCK - 1) // BLOCK, K_SIZE))
+    _kick_blocks(0, n, dt, fuse_drift, motion, loads_on, inertia, gravity, reference, blocks)
+    _kick_totals(blocks, out)
+
+
+@njit(**_PARALLEL)
+def kick_plain_parallel(dt, fuse_drift, motion, loads_on, inertia, gravity, reference, out,
+                        work):
+    """:func:`kick_plain` on the threads, each the spheres of its partition of
+    :func:`contact_forces_parallel` (whose contact forces it has just summed, so that they
+    and the positions it moves stay in its core's cache): the same numbers."""
+    parts, blocks = work[0], work[7]
+    for t in prange(parts.shape[0] - 1):
+        _kick_blocks(parts[t], parts[t + 1], dt, fuse_drift, motion, loads_on, inertia, gravity,
+                     reference, blocks)
+    _kick_totals(blocks, out)
+
+
+@njit(**_JIT)
+def _kick_unthreaded(dt, fuse_drift, motion, loads_on, inertia, gravity, reference, out, work):
+    kick_plain(dt, fuse_drift, motion, loads_on, inertia, gravity, reference, out)
 
 
 @njit(**_JIT)
@@ -893,7 +984,7 @@ def advance(first_step, last_step, report_step, drifted, dt, rebuild_squared, ca
     has_loads = applied_loads[0].shape[0] > 0
     has_bonds = bond_constants.i.shape[0] > 0
     plain = not has_loads and not global_damping[0] > 0.0 and not global_damping[1] > 0.0
-    threaded = work[0].shape[0] > 0
+    threaded = work[0].shape[0] > 1
     step = first_step
     check_list = not drifted
     moved = 0.0
@@ -918,7 +1009,10 @@ def advance(first_step, last_step, report_step, drifted, dt, rebuild_squared, ca
         if has_bonds:
             bond_forces(bond_constants, bond_state, motion, True, dt, loads_on, report,
                         bond_table)
-        if plain:
+        if plain and threaded:
+            THREADED_KICK(dt, step < last_step, motion, loads_on, inertia, gravity, reference,
+                          out, work)
+        elif plain:
             kick_plain(dt, step < last_step, motion, loads_on, inertia, gravity, reference, out)
         else:
             kick(dt, step < last_step, motion, loads_on, inertia, gravity, applied, has_loads,
@@ -1168,6 +1262,7 @@ def _contacts_unthreaded(candidates, bodies, law, motion, derived, dt, history, 
 #: parallel code is compiled or loaded unless a run asks for threads), contact_forces_parallel
 #: in :func:`threaded_advance`'s
 THREADED_CONTACTS = _contacts_unthreaded
+THREADED_KICK = _kick_unthreaded
 _THREADED_ADVANCE = []
 
 
@@ -1179,7 +1274,8 @@ def threaded_advance():
     or compiled only here, when a run asks for threads (never in a process that forks)."""
     if not _THREADED_ADVANCE:
         source = advance.py_func
-        scope = dict(source.__globals__, THREADED_CONTACTS=contact_forces_parallel)
+        scope = dict(source.__globals__, THREADED_CONTACTS=contact_forces_parallel,
+                     THREADED_KICK=kick_plain_parallel)
         twin = types.FunctionType(source.__code__, scope, "advance_threaded",
                                   source.__defaults__, source.__closure__)
         twin.__qualname__ = "advance_threaded"

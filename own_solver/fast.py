@@ -7,10 +7,11 @@ own functions (contact.contact_response, bonds.bond_response, loads.piecewise_li
 mirrors the loops around them in the same order of operations where that is cheap. The
 deliberate differences are each one rounding: accelerations are force × inverse mass (not
 force / mass), a small twist angle's cos/sin are Taylor polynomials, per-sphere forces are
-summed straight into one accumulator, and the ledger's power sums run serially (numpy sums
-pairwise). Tests hold the two to the same forces and torques to 1e-12 relative for the same
-state, and to the same trajectory (~1e-14 after 300 steps of a dense frictional packing, and
-through the failure of a bonded chain) and ledger over a run (tests/own_solver/test_fast.py).
+summed straight into one accumulator, and the ledger's energy and power sums are added by block
+of 64 spheres, then block by block (numpy sums pairwise). Tests hold the two to the same
+forces and torques to 1e-12 relative for the same state, and to the same trajectory (~1e-14
+after 300 steps of a dense frictional packing, and through the failure of a bonded chain) and
+ledger over a run (tests/own_solver/test_fast.py).
 Runs of the compiled path are bit-identical from run to run.
 
 Two entry points:
@@ -34,12 +35,19 @@ Layout (no allocation per step, no Python per step):
 * Forces and torques are summed per sphere serially, in candidate order; per-sphere arrays are
   reused from step to step (the contact accumulators are zeroed by the pass that consumes them).
 * With more than one thread asked for (``Driver(threads=...)``) and a list of at least
-  PARALLEL_MIN_CANDIDATES candidates, the contact forces run in two parallel passes
-  (_fast_kernel.contact_forces_parallel): each candidate's law once, its loads kept in its row
-  of a buffer; then each sphere adds its candidates' loads in candidate order, and the energies
-  are added in candidate order. Every number is added in the order of the serial loop, so a run
-  gives the same result to the last bit on any number of threads (tests/own_solver/
-  test_fast.py). The kick, the neighbour list and the bonds stay serial.
+  PARALLEL_MIN_CANDIDATES candidates, the spheres are cut into one partition per thread
+  (:func:`partitions`: runs of whole blocks of spheres with about the same number of
+  candidates) and each thread adds loads to its own spheres only
+  (_fast_kernel.contact_forces_parallel). A sphere pair whose partner lies in a later partition
+  (a *cross* pair, 3.5 % of the pairs of the settled 8000 bed on two threads) has its law run
+  in a first pass, into a buffer; in the second pass each partition adds to each of its spheres
+  first what earlier partitions' cross pairs put on it, then its own candidates in list order
+  (the cross pairs from the buffer). That is the order of the serial loop's additions to every
+  sphere, and the energy sums (and the kick's power sums) are added by block of spheres, then
+  block by block, on any number of threads; so a run gives the same result to the last bit on
+  any number of threads and partitions (tests/own_solver/test_fast.py). The kick and drift of
+  the plain step run on the same partitions, so a thread's spheres stay in its core's cache;
+  the neighbour list and the bonds stay serial.
   The table values (fn, |ft|, the reported force) are computed only at output steps.
 
 Compiled with ``cache=True``: the machine code is written to disk (``_kernel_cache`` says where
@@ -432,10 +440,44 @@ def evaluate(
 # the compiled step loop
 
 
-#: the smallest neighbour list whose contact forces go to the threads: handing out the parallel
-#: tasks costs tens of µs a step, a small list's whole serial loop less (one sphere on a wall:
-#: ~1 µs a step); at 4096 candidates the serial loop takes ~0.5 ms
-PARALLEL_MIN_CANDIDATES = 4096
+#: the smallest neighbour list whose contact forces go to the threads: a step on threads starts
+#: three parallel regions, ~2 µs each on OpenMP's pool (_fast_kernel: the thread pool), and a
+#: list of 1024 candidates takes ~0.1 ms serially; the settled 1000-sphere bed (3500
+#: candidates) steps in 0.24 ms on two threads against 0.32 ms on one
+PARALLEL_MIN_CANDIDATES = 1024
+
+
+#: partitions of the spheres for the threads (contact_forces_parallel); 0: one per thread
+#: (the tests ask for others: the numbers do not depend on it)
+PARTITIONS = 0
+
+
+def partitions(neighbours: NeighbourList, n_spheres: int, count: int):
+    """contact_forces_parallel's ``work`` for ``count`` partitions of the spheres: consecutive
+    runs of whole _fast_kernel.BLOCKs with about the same number of candidates (by their sphere
+    i) each; where each partition's sphere pairs and sphere–wall pairs start in the list; its
+    *cross* pairs — sphere pairs whose partner lies beyond the partition — sorted, where each
+    partition's start, and their buffer rows; the blocks' energy sums.
+
+    Only the cross pairs need the buffer, and spheres that are near in space should be near in
+    index for them to be few (a bed built layer by layer: 3.5 % of the pairs for two
+    partitions of the settled 8000 bed); any order gives the same numbers."""
+    k = _kernels()
+    block = k.BLOCK
+    cand_i, partner, pairs = neighbours.i, neighbours.partner, neighbours.pair_count
+    blocks = -(-n_spheres // block)
+    per_block = np.bincount(cand_i // block, minlength=blocks).cumsum()
+    shares = np.arange(1, count) * (cand_i.size / count)
+    inner = np.minimum(np.searchsorted(per_block, shares) + 1, blocks) * block
+    parts = np.concatenate(([0], np.minimum(inner, n_spheres), [n_spheres])).astype(np.int64)
+    pair_i, wall_i = cand_i[:pairs], cand_i[pairs:]
+    pair_start = np.searchsorted(pair_i, parts).astype(np.int64)
+    wall_start = (pairs + np.searchsorted(wall_i, parts)).astype(np.int64)
+    owner = np.searchsorted(parts, pair_i, side="right") - 1
+    cross = np.flatnonzero(partner[:pairs] >= parts[owner + 1]).astype(np.int64)
+    cross_start = np.searchsorted(cross, pair_start).astype(np.int64)
+    return (parts, pair_start, wall_start, cross, cross_start, np.zeros((cross.size, k.W_COLUMNS)),
+            np.zeros((blocks, k.T_SIZE)), np.zeros((blocks, k.K_SIZE)))
 
 
 def _threads(asked: int | None) -> int:
@@ -533,16 +575,16 @@ class Driver:
         self.rebuilds += 1
 
     def _work(self):
-        """contact_forces_parallel's buffers for the current list when the run has more than
-        one thread and the list at least PARALLEL_MIN_CANDIDATES candidates, else empty ones
-        (advance then runs the serial loop: the same numbers)."""
+        """contact_forces_parallel's partitions and buffers (:func:`partitions`) for the
+        current list when the run has more than one thread and the list at least
+        PARALLEL_MIN_CANDIDATES candidates, else none (advance then runs the serial loop:
+        the same numbers)."""
         k, nb = self._k, self.neighbours
         if self.threads <= 1 or nb.key.size < PARALLEL_MIN_CANDIDATES:
-            return (np.zeros(0, np.int8), np.zeros((0, k.W_COLUMNS)), np.zeros(1, np.int64),
-                    np.zeros(0, np.int64))
-        size = nb.key.size
-        start, entries = k.incidence(nb.i, nb.partner, nb.pair_count, self.system.n_spheres)
-        return np.zeros(size, np.int8), np.zeros((size, k.W_COLUMNS)), start, entries
+            return (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1, np.int64),
+                    np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros((0, k.W_COLUMNS)),
+                    np.zeros((0, k.T_SIZE)), np.zeros((0, k.K_SIZE)))
+        return partitions(nb, self.system.n_spheres, PARTITIONS or self.threads)
 
     def initial(self) -> FastEvaluation:
         """The evaluation at t = 0 (dt = 0, velocities as given), the accelerations from it and
@@ -585,7 +627,7 @@ class Driver:
         s, nb = self.system, self.neighbours
         k = self._k
         run = k.advance
-        if self.work[0].shape[0] > 0:  # threads asked for, and a list large enough
+        if self.work[0].shape[0] > 1:  # threads asked for, and a list large enough
             k.set_threads(self.threads)
             run = k.threaded_advance()
         step, code = run(

@@ -3,7 +3,8 @@
 #   1. Debian packages: the engines (liggghts, yade) and the headless tools the tests use
 #      (chromium for the report test, libosmesa6 for off-screen pyvista rendering, slurm-wlm
 #      and munge for the single-node SLURM test of the cluster executor, GNU time for the peak
-#      memory that `workbench bench` reports).
+#      memory that `workbench bench` reports, libgomp1 for the thread pool of own_solver's
+#      parallel loops).
 #   2. A virtual environment at .venv with the workbench and its dependencies at the exact
 #      versions of requirements.lock (the pinned lammps and mpich wheels among them).
 #      Reinstalled only when pyproject.toml or requirements.lock changes; `make lock`
@@ -11,7 +12,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-DEB_PACKAGES=(liggghts yade chromium libosmesa6 slurm-wlm munge time)
+DEB_PACKAGES=(liggghts yade chromium libosmesa6 slurm-wlm munge time libgomp1)
 missing=()
 for pkg in "${DEB_PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

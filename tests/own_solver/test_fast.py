@@ -450,24 +450,40 @@ sys.path.insert(0, {here!r})
 import own_solver as dem
 from own_solver import fast
 import test_fast as t
+from own_solver.system import build_system
 fast.PARALLEL_MIN_CANDIDATES = 0  # small lists to the threads too
 for extras in (True, False):
-    model = t.busy_model() if extras else t.dense_packing(5, t.LAWS["hertz clamped"], count=150)
+    model = (t.busy_model(count=200) if extras
+             else t.dense_packing(5, t.LAWS["hertz clamped"], count=200))
     dt = 0.2 * dem.critical_time_step(model).dt_crit_s
-    one, two = (dem.run(model, dt, 300 * dt, output_every=30, skin_m=0.02 * t.RADIUS,
-                        kernel="numba", threads=n) for n in (1, 2))
-    assert (one.threads, two.threads) == (1, 2), (one.threads, two.threads)
-    assert one.particles.equals(two.particles)
-    assert one.contacts.equals(two.contacts) and len(one.contacts) > 100
-    assert one.energy.equals(two.energy)
+    runs = []
+    for threads, partitions in ((1, 0), (2, 0), (2, 3)):
+        fast.PARTITIONS = partitions  # 0: one per thread
+        runs.append(dem.run(model, dt, 300 * dt, output_every=30, skin_m=0.02 * t.RADIUS,
+                            kernel="numba", threads=threads))
+    one = runs[0]
+    assert [r.threads for r in runs] == [1, 2, 2], [r.threads for r in runs]
+    for other in runs[1:]:
+        assert one.particles.equals(other.particles)
+        assert one.contacts.equals(other.contacts) and len(one.contacts) > 100
+        assert one.energy.equals(other.energy)
     assert one.energy.dissipated_friction_J.iloc[-1] > 0.0  # springs slipped on the way
+    # the partitioned runs had pairs across partitions (their laws buffered in the cross pass)
+    system = build_system(model)
+    listed = fast.build_neighbour_list(model.spheres.position_m, system.radius, system.wall_point,
+                                       system.wall_normal, 0.0, 0.02 * t.RADIUS)
+    for count in (2, 3):
+        parts, cross = fast.partitions(listed, len(system.radius), count)[0:4:3]
+        assert len(set(parts)) == count + 1 and cross.size > 0, (parts, cross.size)
 print("bit-identical")
 """
 
 
 def test_threads_give_the_same_run_to_the_last_bit():
-    """The contact forces on two threads (_fast_kernel.contact_forces_parallel: each candidate's
-    law once, then each sphere's sum in candidate order) against one thread (the serial loop):
+    """The contact forces and the kick on two threads, in two and in three partitions of the
+    spheres (_fast_kernel.contact_forces_parallel: each candidate's law once, the pairs across
+    partitions in a first pass, then each sphere's sum in candidate order; the energy and power
+    sums by block) against one thread (the serial loop):
     the same trajectory, contacts table and ledger, bit for bit, through rebuilds of the list,
     new and broken contacts, slipping and rolling springs, loads and global damping. In a
     child process: one that has started numba's thread pool must not fork, and later tests in
