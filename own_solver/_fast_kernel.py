@@ -344,16 +344,19 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
     block = -1
     running = _NO_SUMS  # the block's energy sums so far (T_* entries)
     for item in range(count):
+        # c unsigned: numba compiles no wrap-around of negative indices for it (a third of
+        # the loop's time on a bed without contacts)
         if not loads_pass:
             q = cross_start[t] + item
-            c = cross[q]
+            c = np.uint64(cross[q])
         elif item < pair_count:
-            c = pair_start[t] + item
+            c = np.uint64(pair_start[t] + item)
         else:
-            c = wall_start[t] + item - pair_count
+            c = np.uint64(wall_start[t] + item - pair_count)
         i = cand_i[c]
         p = cand_partner[c]
-        sphere = c < candidates.pair_count
+        iu, pu = np.uint64(i), np.uint64(p)  # for indexing (no wrap-around, as c)
+        sphere = not loads_pass or item < pair_count
         if loads_pass and (i // BLOCK != block or item == pair_count):
             # a block's energies: its sphere pairs, then its sphere–wall pairs (BLOCK)
             if block >= 0:
@@ -367,9 +370,9 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
             if kind != APART:
                 running = _added(running, energies)
             if kind == TOUCHING:
-                _load_sphere_i(force, torque, dashpot, i, loads)
+                _load_sphere_i(force, torque, dashpot, iu, loads)
                 if report:
-                    _subtract_row(reported, i, loads[9])
+                    _subtract_row(reported, iu, loads[9])
             continue
         if bond_of[c] >= 0 and intact[bond_of[c]]:
             # an intact bond replaces the contact of its pair (interactions.live_pairs)
@@ -380,16 +383,16 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
             normal = _NONE
             # ---------------------------------------- geometry.sphere_pair / sphere_wall
             if sphere:
-                separation = (position[p, 0] - position[i, 0], position[p, 1] - position[i, 1],
-                              position[p, 2] - position[i, 2])
-                reach = radius[i] + radius[p]
+                separation = (position[pu, 0] - position[iu, 0], position[pu, 1] - position[iu, 1],
+                              position[pu, 2] - position[iu, 2])
+                reach = radius[iu] + radius[pu]
                 if dot(separation, separation) > reach * reach * (1.0 + 1e-9):
                     gap = 1.0  # clearly apart (the exact gap would be > 0 too): no contact
                 else:
-                    normal, _, gap = sphere_pair(separation, radius[i], radius[p])
+                    normal, _, gap = sphere_pair(separation, radius[iu], radius[pu])
             else:
                 w = p - n
-                normal, _, gap = sphere_wall(_row(position, i), radius[i],
+                normal, _, gap = sphere_wall(_row(position, iu), radius[iu],
                                              _row(bodies.wall_point, w),
                                              _row(bodies.wall_normal, w))
             found = touching[c]
@@ -412,14 +415,14 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
                 # ------------------------------------ materials: R*, m*, E*, G*
                 r_star, m_star = constants[c, 0], constants[c, 1]
                 e_star, g_star = constants[c, 2], constants[c, 3]
-                velocity_i, spin_i = _half_step(motion, i, derived, dt)
+                velocity_i, spin_i = _half_step(motion, iu, derived, dt)
                 if sphere:
-                    radius_p = radius[p]
-                    velocity_p, spin_p = _half_step(motion, p, derived, dt)
+                    radius_p = radius[pu]
+                    velocity_p, spin_p = _half_step(motion, pu, derived, dt)
                 else:
                     radius_p = 0.0
                     velocity_p = spin_p = _NONE
-                lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius[i],
+                lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius[iu],
                                                                 radius_p, overlap)
                 if found:
                     previous_normal = _row(history, c)
@@ -475,13 +478,13 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
                     _store(buffer, q, TOUCHING, loads, energies)
                     continue
                 running = _added(running, energies)
-                _load_sphere_i(force, torque, dashpot, i, loads)
+                _load_sphere_i(force, torque, dashpot, iu, loads)
                 if report:
-                    _subtract_row(reported, i, shown)
+                    _subtract_row(reported, iu, shown)
                 if sphere:
-                    _load_partner(force, torque, dashpot, p, loads)
+                    _load_partner(force, torque, dashpot, pu, loads)
                     if report:
-                        _add_to_row(reported, p, 0, shown)
+                        _add_to_row(reported, pu, 0, shown)
     if loads_pass and block >= 0:
         _add_block(blocks, block, running)
 
@@ -874,7 +877,9 @@ def _kick_blocks(first, last, dt, fuse_drift, motion, loads_on, inertia, gravity
         bad = False
         p_dash = 0.0
         p_slide = 0.0
-        for s in range(block * BLOCK, min(last, (block + 1) * BLOCK)):
+        # an unsigned index: numba then compiles no wrap-around of negative indices, which
+        # costs 40 % of this loop (a loop from 0 needs none: LLVM proves its index >= 0)
+        for s in range(np.uint64(block * BLOCK), np.uint64(min(last, (block + 1) * BLOCK))):
             inv_m = inertia.inverse_mass[s]
             inv_i = inertia.inverse_inertia[s]
             m = inertia.mass[s]
