@@ -981,15 +981,15 @@ def advance(first_step, last_step, report_step, drifted, dt, rebuild_squared, ca
 
     The ledger (``ledger``, L_* entries) integrates the powers with the trapezoidal rule and adds
     the losses as solver.run does. ``report_step``: the step whose contacts are reported.
-    ``work``: :func:`contact_forces_parallel`'s buffers, or empty ones for the serial
-    :func:`contact_forces` (the same numbers)."""
+    ``work``: the partitions of :func:`contact_forces_parallel` (fast.partitions), which
+    the serial loops of this kernel ignore (:func:`threaded_advance` compiles the parallel
+    ones in; the same numbers)."""
     position, velocity, acc = motion.position, motion.velocity, motion.acc
     applied = applied_loads[5]
     reported, sums = loads_on[3], loads_on[4]
     has_loads = applied_loads[0].shape[0] > 0
     has_bonds = bond_constants.i.shape[0] > 0
     plain = not has_loads and not global_damping[0] > 0.0 and not global_damping[1] > 0.0
-    threaded = work[0].shape[0] > 1
     step = first_step
     check_list = not drifted
     moved = 0.0
@@ -1005,20 +1005,14 @@ def advance(first_step, last_step, report_step, drifted, dt, rebuild_squared, ca
         report = step == report_step
         if report:
             reported[:] = 0.0
-        if threaded:
-            THREADED_CONTACTS(candidates, bodies, law, motion, True, dt, history, touching,
-                              bond_state[0], loads_on, report, tables, work)
-        else:
-            contact_forces(candidates, bodies, law, motion, True, dt, history, touching,
-                           bond_state[0], loads_on, report, tables)
+        THREADED_CONTACTS(candidates, bodies, law, motion, True, dt, history, touching,
+                          bond_state[0], loads_on, report, tables, work)
         if has_bonds:
             bond_forces(bond_constants, bond_state, motion, True, dt, loads_on, report,
                         bond_table)
-        if plain and threaded:
+        if plain:
             THREADED_KICK(dt, step < last_step, motion, loads_on, inertia, gravity, reference,
                           out, work)
-        elif plain:
-            kick_plain(dt, step < last_step, motion, loads_on, inertia, gravity, reference, out)
         else:
             kick(dt, step < last_step, motion, loads_on, inertia, gravity, applied, has_loads,
                  global_damping, reference, out)
@@ -1263,9 +1257,9 @@ def _contacts_unthreaded(candidates, bodies, law, motion, derived, dt, history, 
                    loads_on, report, tables)
 
 
-#: what :func:`advance` calls with threads: the serial loop in the cached advance (so that no
-#: parallel code is compiled or loaded unless a run asks for threads), contact_forces_parallel
-#: in :func:`threaded_advance`'s
+#: what :func:`advance` calls for the contact forces and the plain kick: the serial loops in
+#: the cached advance (so that no parallel code is compiled or loaded unless a run asks for
+#: threads), contact_forces_parallel and kick_plain_parallel in :func:`threaded_advance`'s
 THREADED_CONTACTS = _contacts_unthreaded
 THREADED_KICK = _kick_unthreaded
 _THREADED_ADVANCE = []

@@ -576,15 +576,17 @@ class Driver:
 
     def _work(self):
         """contact_forces_parallel's partitions and buffers (:func:`partitions`) for the
-        current list when the run has more than one thread and the list at least
-        PARALLEL_MIN_CANDIDATES candidates, else none (advance then runs the serial loop:
-        the same numbers)."""
-        k, nb = self._k, self.neighbours
-        if self.threads <= 1 or nb.key.size < PARALLEL_MIN_CANDIDATES:
-            return (np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1, np.int64),
-                    np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros((0, k.W_COLUMNS)),
-                    np.zeros((0, k.T_SIZE)), np.zeros((0, k.K_SIZE)))
-        return partitions(nb, self.system.n_spheres, PARTITIONS or self.threads)
+        current list when the run steps on threads (:meth:`_on_threads`), else the one
+        partition of the serial loops (which the serial kernel ignores: the same numbers)."""
+        k, nb, n = self._k, self.neighbours, self.system.n_spheres
+        if not self._on_threads():
+            return k.single_partition(nb.i, nb.pair_count, n)
+        return partitions(nb, n, PARTITIONS or self.threads)
+
+    def _on_threads(self) -> bool:
+        """The run has more than one thread and the list at least PARALLEL_MIN_CANDIDATES
+        candidates."""
+        return self.threads > 1 and self.neighbours.key.size >= PARALLEL_MIN_CANDIDATES
 
     def initial(self) -> FastEvaluation:
         """The evaluation at t = 0 (dt = 0, velocities as given), the accelerations from it and
@@ -627,7 +629,7 @@ class Driver:
         s, nb = self.system, self.neighbours
         k = self._k
         run = k.advance
-        if self.work[0].shape[0] > 1:  # threads asked for, and a list large enough
+        if self._on_threads():
             k.set_threads(self.threads)
             run = k.threaded_advance()
         step, code = run(
@@ -643,7 +645,7 @@ class Driver:
         """Load (or, the first time on a machine, compile) the step kernel this run uses, by
         advancing over an empty range of steps (the kernel returns at once and changes nothing):
         solver.run calls it before its clock starts, so that ``wall_s`` times the stepping and
-        not the compilation (about 20 s for the threaded kernel)."""
+        not the compilation (about 40 s for the threaded kernel)."""
         drifted = self.drifted
         self.advance(1, 0, -1)
         self.drifted = drifted
