@@ -340,14 +340,20 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
         pair_count = pair_start[t + 1] - pair_start[t]
         count = pair_count + wall_start[t + 1] - wall_start[t]
     else:
-        pair_count = count = cross_start[t + 1] - cross_start[t]
+        # a cross pair's law writes its buffer row and its history row only, so any partition
+        # may run it: the cross pairs of all partitions are shared out evenly (the partition
+        # whose spheres hold them would otherwise run them all while the others wait)
+        shares = parts.shape[0] - 1
+        q = cross_start[shares] * t // shares
+        pair_count = count = cross_start[shares] * (t + 1) // shares - q
+    first_cross = q
     block = -1
     running = _NO_SUMS  # the block's energy sums so far (T_* entries)
     for item in range(count):
         # c unsigned: numba compiles no wrap-around of negative indices for it (a third of
         # the loop's time on a bed without contacts)
         if not loads_pass:
-            q = cross_start[t] + item
+            q = first_cross + item
             c = np.uint64(cross[q])
         elif item < pair_count:
             c = np.uint64(pair_start[t] + item)
@@ -659,9 +665,10 @@ def contact_forces_parallel(candidates, bodies, law, motion, derived, dt, histor
     the same number of candidates each), where their sphere pairs and sphere–wall pairs start
     in the list, the *cross* pairs (a sphere pair whose partner lies beyond the partition of
     its sphere i, sorted) and where each partition's start, their buffer, the blocks' sums.
-    A thread adds loads to its own spheres only: first pass, each partition's cross pairs'
-    laws into the buffer; second pass, each partition's loads (:func:`_contact_loop`),
-    every sphere's in the order of the serial loop; then the blocks' energy sums in order."""
+    A thread adds loads to its own spheres only: first pass, the cross pairs' laws into the
+    buffer (an even share of them each); second pass, each partition's loads
+    (:func:`_contact_loop`), every sphere's in the order of the serial loop; then the blocks'
+    energy sums in order."""
     parts, blocks = work[0], work[6]
     blocks[:] = 0.0
     count = parts.shape[0] - 1

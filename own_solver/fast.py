@@ -36,18 +36,19 @@ Layout (no allocation per step, no Python per step):
   reused from step to step (the contact accumulators are zeroed by the pass that consumes them).
 * With more than one thread asked for (``Driver(threads=...)``) and a list of at least
   PARALLEL_MIN_CANDIDATES candidates, the spheres are cut into one partition per thread
-  (:func:`partitions`: runs of whole blocks of spheres with about the same number of
-  candidates) and each thread adds loads to its own spheres only
-  (_fast_kernel.contact_forces_parallel). A sphere pair whose partner lies in a later partition
-  (a *cross* pair, 3.5 % of the pairs of the settled 8000 bed on two threads) has its law run
-  in a first pass, into a buffer; in the second pass each partition adds to each of its spheres
-  first what earlier partitions' cross pairs put on it, then its own candidates in list order
-  (the cross pairs from the buffer). That is the order of the serial loop's additions to every
-  sphere, and the energy sums (and the kick's power sums) are added by block of spheres, then
-  block by block, on any number of threads; so a run gives the same result to the last bit on
-  any number of threads and partitions (tests/own_solver/test_fast.py). The kick and drift of
-  the plain step run on the same partitions, so a thread's spheres stay in its core's cache;
-  the neighbour list and the bonds stay serial.
+  (:func:`partitions`: runs of whole blocks of spheres with about the same number of candidates)
+  and each thread adds loads to its own spheres only (_fast_kernel.contact_forces_parallel). A
+  sphere pair whose partner lies in a later partition (a *cross* pair, 3.5 % of the pairs of the
+  settled 8000 bed on two threads) has its law run in a first pass, into a buffer, the cross
+  pairs shared out evenly over the threads (a law writes only its buffer and history rows); in
+  the second pass each partition adds to each of its spheres first what earlier partitions'
+  cross pairs put on it, then its own candidates in list order (the cross pairs from the
+  buffer). That is the order of the serial loop's additions to every sphere, and the energy sums
+  (and the kick's power sums) are added by block of spheres, then block by block, on any number
+  of threads; so a run gives the same result to the last bit on any number of threads and
+  partitions (tests/own_solver/test_fast.py). The kick and drift of the plain step run on the
+  same partitions, so a thread's spheres stay in its core's cache; the neighbour list and the
+  bonds stay serial.
   The table values (fn, |ft|, the reported force) are computed only at output steps.
 
 Compiled with ``cache=True``: the machine code is written to disk (``_kernel_cache`` says where
