@@ -227,6 +227,13 @@ H_NORMAL, H_FORCE, H_K_T, H_MOMENT, H_T_ENERGY, H_R_ENERGY, H_COLUMNS = 0, 3, 6,
     L_E_BOND,
     L_SIZE,
 ) = range(18)
+#: columns of the two per-sphere arrays of a run (fast.sphere_rows, one row per sphere):
+#: Motion.rows, whose column views are the Motion arrays (and Bodies.radius), and the loads'
+#: rows (loads_on[5]), whose views are the contact force, torque and the dashpots' shares. The
+#: compiled loops index these (numba compiles a view's strided indexing into slower code);
+#: the views are for Python and the bonds
+M_POSITION, M_VELOCITY, M_SPIN, M_ACC, M_ANG, M_RADIUS, M_COLUMNS = 0, 3, 6, 9, 12, 15, 16
+F_FORCE, F_TORQUE, F_DASHPOT, F_COLUMNS = 0, 3, 6, 18
 #: entries of ``out`` (kick): global damping power, external power, largest squared
 #: displacement since the list was built, the finiteness check, the dashpots' powers
 O_GLOBAL, O_EXTERNAL, O_MOVED, O_CHECK, O_DAMPING, O_FRICTION, O_SIZE = range(7)
@@ -253,12 +260,18 @@ def _row(array, s):
 
 
 @njit(**_INLINE)
+def _at(array, s, column):
+    return array[s, column], array[s, column + 1], array[s, column + 2]
+
+
+@njit(**_INLINE)
 def _half_step(motion, s, derived, dt):
     """(v, ω) of sphere s at the half step: given (``derived`` False: the velocity arrays hold
     them) or formed from the last step's velocity and acceleration (integrator.half_kick)."""
-    v, w = _row(motion.velocity, s), _row(motion.spin, s)
+    rows = motion.rows
+    v, w = _at(rows, s, M_VELOCITY), _at(rows, s, M_SPIN)
     if derived:
-        a, b = _row(motion.acc, s), _row(motion.ang, s)
+        a, b = _at(rows, s, M_ACC), _at(rows, s, M_ANG)
         return ((half_kick(v[0], a[0], dt), half_kick(v[1], a[1], dt), half_kick(v[2], a[2], dt)),
                 (half_kick(w[0], b[0], dt), half_kick(w[1], b[1], dt), half_kick(w[2], b[2], dt)))
     return v, w
@@ -318,12 +331,12 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
     runs in this one loop, so that all do the same arithmetic, and the arrays are taken once
     per pass (a call per candidate would count references to each of them)."""
     parts, pair_start, wall_start, cross, cross_start, buffer, blocks = work[:7]
-    position, radius = motion.position, bodies.radius
-    force, torque, dashpot, reported = loads_on[0], loads_on[1], loads_on[2], loads_on[3]
+    # the spheres' rows (fast.sphere_rows): what a contact reads of a sphere, what it adds
+    rows, sphere_loads, reported = motion.rows, loads_on[5], loads_on[3]
     gap_out, fn_out, ft_out, fx_out, fy_out, fz_out = tables
     cand_i, cand_partner, bond_of, constants = (candidates.i, candidates.partner,
                                                 candidates.bond, candidates.constants)
-    n = position.shape[0]
+    n = rows.shape[0]
     end_sphere = parts[t + 1]
     loads_pass = stage == LOADS_PASS
     q = cross_start[t]
@@ -334,7 +347,7 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
             p = cand_partner[cross[k]]
             if parts[t] <= p < end_sphere and buffer[k, W_KIND] == TOUCHING:
                 loads = _stored(buffer, k)[1]
-                _load_partner(force, torque, dashpot, p, loads)
+                _load_partner(sphere_loads, p, loads)
                 if report:
                     _add_to_row(reported, p, 0, loads[9])
         pair_count = pair_start[t + 1] - pair_start[t]
@@ -376,7 +389,7 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
             if kind != APART:
                 running = _added(running, energies)
             if kind == TOUCHING:
-                _load_sphere_i(force, torque, dashpot, iu, loads)
+                _load_sphere_i(sphere_loads, iu, loads)
                 if report:
                     _subtract_row(reported, iu, loads[9])
             continue
@@ -389,16 +402,18 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
             normal = _NONE
             # ---------------------------------------- geometry.sphere_pair / sphere_wall
             if sphere:
-                separation = (position[pu, 0] - position[iu, 0], position[pu, 1] - position[iu, 1],
-                              position[pu, 2] - position[iu, 2])
-                reach = radius[iu] + radius[pu]
+                x_i, x_p = _at(rows, iu, M_POSITION), _at(rows, pu, M_POSITION)
+                separation = (x_p[0] - x_i[0], x_p[1] - x_i[1], x_p[2] - x_i[2])
+                radius_i, radius_p = rows[iu, M_RADIUS], rows[pu, M_RADIUS]
+                reach = radius_i + radius_p
                 if dot(separation, separation) > reach * reach * (1.0 + 1e-9):
                     gap = 1.0  # clearly apart (the exact gap would be > 0 too): no contact
                 else:
-                    normal, _, gap = sphere_pair(separation, radius[iu], radius[pu])
+                    normal, _, gap = sphere_pair(separation, radius_i, radius_p)
             else:
                 w = p - n
-                normal, _, gap = sphere_wall(_row(position, iu), radius[iu],
+                radius_i = rows[iu, M_RADIUS]
+                normal, _, gap = sphere_wall(_at(rows, iu, M_POSITION), radius_i,
                                              _row(bodies.wall_point, w),
                                              _row(bodies.wall_normal, w))
             found = touching[c]
@@ -423,12 +438,11 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
                 e_star, g_star = constants[c, 2], constants[c, 3]
                 velocity_i, spin_i = _half_step(motion, iu, derived, dt)
                 if sphere:
-                    radius_p = radius[pu]
                     velocity_p, spin_p = _half_step(motion, pu, derived, dt)
                 else:
                     radius_p = 0.0
                     velocity_p = spin_p = _NONE
-                lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius[iu],
+                lever_i, lever_p, arm_i, arm_p = contact_levers(law.lever_rule, radius_i,
                                                                 radius_p, overlap)
                 if found:
                     previous_normal = _row(history, c)
@@ -484,11 +498,11 @@ def _contact_loop(t, stage, candidates, bodies, law, motion, derived, dt, histor
                     _store(buffer, q, TOUCHING, loads, energies)
                     continue
                 running = _added(running, energies)
-                _load_sphere_i(force, torque, dashpot, iu, loads)
+                _load_sphere_i(sphere_loads, iu, loads)
                 if report:
                     _subtract_row(reported, iu, shown)
                 if sphere:
-                    _load_partner(force, torque, dashpot, pu, loads)
+                    _load_partner(sphere_loads, pu, loads)
                     if report:
                         _add_to_row(reported, pu, 0, shown)
     if loads_pass and block >= 0:
@@ -510,28 +524,28 @@ def _added(running, energies):
 
 
 @njit(**_INLINE)
-def _load_sphere_i(force, torque, dashpot, i, loads):
-    """A touching candidate's loads added to its sphere i: the reaction of the force on the
-    partner, the torque on i, the dashpots' shares of the two."""
+def _load_sphere_i(rows, i, loads):
+    """A touching candidate's loads added to its sphere i's row (F_* columns): the reaction of
+    the force on the partner, the torque on i, the dashpots' shares of the two."""
     on_p, on_i, _, d_p, d_i, _, s_p, s_i, _, _ = loads
-    _subtract_row(force, i, on_p)
-    _add_to_row(torque, i, 0, on_i)
-    _subtract_from_row(dashpot, i, 0, d_p)
-    _add_to_row(dashpot, i, 3, d_i)
-    _subtract_from_row(dashpot, i, 6, s_p)
-    _add_to_row(dashpot, i, 9, s_i)
+    _subtract_from_row(rows, i, F_FORCE, on_p)
+    _add_to_row(rows, i, F_TORQUE, on_i)
+    _subtract_from_row(rows, i, F_DASHPOT, d_p)
+    _add_to_row(rows, i, F_DASHPOT + 3, d_i)
+    _subtract_from_row(rows, i, F_DASHPOT + 6, s_p)
+    _add_to_row(rows, i, F_DASHPOT + 9, s_i)
 
 
 @njit(**_INLINE)
-def _load_partner(force, torque, dashpot, p, loads):
-    """A touching sphere pair's loads added to its partner sphere p."""
+def _load_partner(rows, p, loads):
+    """A touching sphere pair's loads added to its partner sphere p's row."""
     _, _, torque_p, d_p, _, d_torque_p, s_p, _, s_torque_p, _ = loads
-    _add_to_row(force, p, 0, loads[0])
-    _add_to_row(torque, p, 0, torque_p)
-    _add_to_row(dashpot, p, 0, d_p)
-    _add_to_row(dashpot, p, 3, d_torque_p)
-    _add_to_row(dashpot, p, 6, s_p)
-    _add_to_row(dashpot, p, 9, s_torque_p)
+    _add_to_row(rows, p, F_FORCE, loads[0])
+    _add_to_row(rows, p, F_TORQUE, torque_p)
+    _add_to_row(rows, p, F_DASHPOT, d_p)
+    _add_to_row(rows, p, F_DASHPOT + 3, d_torque_p)
+    _add_to_row(rows, p, F_DASHPOT + 6, s_p)
+    _add_to_row(rows, p, F_DASHPOT + 9, s_torque_p)
 
 
 @njit(**_JIT)
@@ -633,7 +647,9 @@ def contact_forces(candidates, bodies, law, motion, derived, dt, history, touchi
     velocity, spin, acc, ang: the half-step velocities are formed from them unless ``derived``
     is False, when the velocity arrays hold them), ``intact`` (the bonds' flags: a candidate
     whose pair has an intact bond, ``candidates.bond`` >= 0, has no contact), ``loads_on``
-    (force, torque, dashpot (N, 12), reported, sums) — see own_solver.fast for these groups.
+    (force, torque, dashpot (N, 12), reported, sums, and the rows of which the first three are
+    column views) — see own_solver.fast (sphere_rows) for these groups; the loop reads the
+    spheres from ``motion.rows`` and adds to the loads' rows.
 
     Adds the contact forces and torques to ``force`` and ``torque`` (the caller zeroes them),
     and the dashpots' share of them to ``dashpot``: damping force, damping torque,
@@ -764,15 +780,16 @@ def applied_forces(t, applied_loads):
 
 
 @njit(**_JIT)
-def drift(position, velocity, acc, reference, dt):
+def drift(rows, reference, dt):
     """integrator.half_kick then drift, positions only, in place; returns the largest squared
-    displacement since ``reference`` (neighbours.needs_rebuild)."""
+    displacement since ``reference`` (neighbours.needs_rebuild). ``rows``: Motion.rows."""
     largest = 0.0
-    for s in range(position.shape[0]):
+    for s in range(rows.shape[0]):
         moved = 0.0
         for a in range(3):
-            x = drift_by(position[s, a], half_kick(velocity[s, a], acc[s, a], dt), dt)
-            position[s, a] = x
+            v = half_kick(rows[s, M_VELOCITY + a], rows[s, M_ACC + a], dt)
+            x = drift_by(rows[s, M_POSITION + a], v, dt)
+            rows[s, M_POSITION + a] = x
             d = x - reference[s, a]
             moved += d * d
         largest = max(largest, moved)
@@ -798,12 +815,11 @@ def kick(dt, fuse_drift, motion, loads_on, inertia, gravity, applied, has_loads,
     Σ (x + v + ω) for the finiteness test, and the power the contact dashpots and the sliding
     dashpots dissipate, −Σ (F·v + T·ω) of ``dashpot`` with the new velocities (whose
     accumulators are zeroed: interactions.dashpot_power)."""
-    position, velocity, spin, acc, ang = motion
-    force, torque, dashpot = loads_on[0], loads_on[1], loads_on[2]
+    rows, loads = motion.rows, loads_on[5]  # fast.sphere_rows: one row per sphere
     local, viscous = global_damping
     p_dash = p_slide = p_force = p_torque = p_external = 0.0
     largest = check = 0.0
-    for s in range(position.shape[0]):
+    for s in range(rows.shape[0]):
         m = inertia.inertial_mass[s]
         moment = inertia.inertial_inertia[s]
         inv_m = inertia.inverse_mass[s]
@@ -812,12 +828,12 @@ def kick(dt, fuse_drift, motion, loads_on, inertia, gravity, applied, has_loads,
         moved = 0.0
         for a in range(3):
             # velocity-dependent forces take the half-step velocity (integrator.py)
-            vh = half_kick(velocity[s, a], acc[s, a], dt)
-            wh = half_kick(spin[s, a], ang[s, a], dt)
-            f = force[s, a] + inertia.mass[s] * gravity[a]
+            vh = half_kick(rows[s, M_VELOCITY + a], rows[s, M_ACC + a], dt)
+            wh = half_kick(rows[s, M_SPIN + a], rows[s, M_ANG + a], dt)
+            f = loads[s, F_FORCE + a] + inertia.mass[s] * gravity[a]
             if has_loads:
                 f = f + applied[s, a]
-            t = torque[s, a]
+            t = loads[s, F_TORQUE + a]
             damp_f = 0.0
             damp_t = 0.0
             if local > 0.0:
@@ -836,25 +852,25 @@ def kick(dt, fuse_drift, motion, loads_on, inertia, gravity, applied, has_loads,
             w = half_kick(wh, bn, dt)
             p_force += damp_f * v
             p_torque += damp_t * w
-            p_dash += dashpot[s, a] * v + dashpot[s, 3 + a] * w
-            p_slide += dashpot[s, 6 + a] * v + dashpot[s, 9 + a] * w
-            dashpot[s, a] = 0.0
-            dashpot[s, 3 + a] = 0.0
-            dashpot[s, 6 + a] = 0.0
-            dashpot[s, 9 + a] = 0.0
+            p_dash += loads[s, F_DASHPOT + a] * v + loads[s, F_DASHPOT + 3 + a] * w
+            p_slide += loads[s, F_DASHPOT + 6 + a] * v + loads[s, F_DASHPOT + 9 + a] * w
+            loads[s, F_DASHPOT + a] = 0.0
+            loads[s, F_DASHPOT + 3 + a] = 0.0
+            loads[s, F_DASHPOT + 6 + a] = 0.0
+            loads[s, F_DASHPOT + 9 + a] = 0.0
             if has_loads:
                 p_external += applied[s, a] * v
-            x = position[s, a]
+            x = rows[s, M_POSITION + a]
             check += x + v + w
-            velocity[s, a] = v
-            spin[s, a] = w
-            acc[s, a] = an
-            ang[s, a] = bn
-            force[s, a] = 0.0
-            torque[s, a] = 0.0
+            rows[s, M_VELOCITY + a] = v
+            rows[s, M_SPIN + a] = w
+            rows[s, M_ACC + a] = an
+            rows[s, M_ANG + a] = bn
+            loads[s, F_FORCE + a] = 0.0
+            loads[s, F_TORQUE + a] = 0.0
             if fuse_drift:
                 x = drift_by(x, half_kick(v, an, dt), dt)
-                position[s, a] = x
+                rows[s, M_POSITION + a] = x
                 d = x - reference[s, a]
                 moved += d * d
         largest = max(largest, moved)
@@ -876,8 +892,7 @@ def _kick_blocks(first, last, dt, fuse_drift, motion, loads_on, inertia, gravity
                  blocks):
     """:func:`kick_plain` for the spheres first..last−1 (whole BLOCKs but the last), each
     block's sums into its row of ``blocks`` (K_* entries)."""
-    position, velocity, spin, acc, ang = motion
-    force, torque, dashpot = loads_on[0], loads_on[1], loads_on[2]
+    rows, loads = motion.rows, loads_on[5]  # fast.sphere_rows: one row per sphere
     g0, g1, g2 = gravity[0], gravity[1], gravity[2]
     for block in range(first // BLOCK, (last + BLOCK - 1) // BLOCK):
         largest = 0.0
@@ -893,30 +908,30 @@ def _kick_blocks(first, last, dt, fuse_drift, motion, loads_on, inertia, gravity
             moved = 0.0
             for a in range(3):
                 g = g0 if a == 0 else (g1 if a == 1 else g2)
-                vh = half_kick(velocity[s, a], acc[s, a], dt)
-                wh = half_kick(spin[s, a], ang[s, a], dt)
-                an = (force[s, a] + m * g) * inv_m
-                bn = torque[s, a] * inv_i
+                vh = half_kick(rows[s, M_VELOCITY + a], rows[s, M_ACC + a], dt)
+                wh = half_kick(rows[s, M_SPIN + a], rows[s, M_ANG + a], dt)
+                an = (loads[s, F_FORCE + a] + m * g) * inv_m
+                bn = loads[s, F_TORQUE + a] * inv_i
                 v = half_kick(vh, an, dt)
                 w = half_kick(wh, bn, dt)
-                p_dash += dashpot[s, a] * v + dashpot[s, 3 + a] * w
-                p_slide += dashpot[s, 6 + a] * v + dashpot[s, 9 + a] * w
-                dashpot[s, a] = 0.0
-                dashpot[s, 3 + a] = 0.0
-                dashpot[s, 6 + a] = 0.0
-                dashpot[s, 9 + a] = 0.0
-                x = position[s, a]
+                p_dash += loads[s, F_DASHPOT + a] * v + loads[s, F_DASHPOT + 3 + a] * w
+                p_slide += loads[s, F_DASHPOT + 6 + a] * v + loads[s, F_DASHPOT + 9 + a] * w
+                loads[s, F_DASHPOT + a] = 0.0
+                loads[s, F_DASHPOT + 3 + a] = 0.0
+                loads[s, F_DASHPOT + 6 + a] = 0.0
+                loads[s, F_DASHPOT + 9 + a] = 0.0
+                x = rows[s, M_POSITION + a]
                 y = x + v + w
                 bad |= y - y != 0.0  # inf or nan
-                velocity[s, a] = v
-                spin[s, a] = w
-                acc[s, a] = an
-                ang[s, a] = bn
-                force[s, a] = 0.0
-                torque[s, a] = 0.0
+                rows[s, M_VELOCITY + a] = v
+                rows[s, M_SPIN + a] = w
+                rows[s, M_ACC + a] = an
+                rows[s, M_ANG + a] = bn
+                loads[s, F_FORCE + a] = 0.0
+                loads[s, F_TORQUE + a] = 0.0
                 if fuse_drift:
                     x = drift_by(x, half_kick(v, an, dt), dt)
-                    position[s, a] = x
+                    rows[s, M_POSITION + a] = x
                     d = x - reference[s, a]
                     moved += d * d
             largest = largest if largest >= moved else moved
@@ -991,7 +1006,6 @@ def advance(first_step, last_step, report_step, drifted, dt, rebuild_squared, ca
     ``work``: the partitions of :func:`contact_forces_parallel` (fast.partitions), which
     the serial loops of this kernel ignore (:func:`threaded_advance` compiles the parallel
     ones in; the same numbers)."""
-    position, velocity, acc = motion.position, motion.velocity, motion.acc
     applied = applied_loads[5]
     reported, sums = loads_on[3], loads_on[4]
     has_loads = applied_loads[0].shape[0] > 0
@@ -1001,7 +1015,7 @@ def advance(first_step, last_step, report_step, drifted, dt, rebuild_squared, ca
     check_list = not drifted
     moved = 0.0
     if not drifted and step <= last_step:
-        moved = drift(position, velocity, acc, reference, dt)
+        moved = drift(motion.rows, reference, dt)
     while step <= last_step:
         if check_list and moved > rebuild_squared:
             return step, REBUILD

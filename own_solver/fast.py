@@ -205,13 +205,41 @@ class Candidates(NamedTuple):
 
 
 class Motion(NamedTuple):
-    """The state the kernel advances in place, (N, 3) each."""
+    """The state the kernel advances in place, (N, 3) each: column views of ``rows``
+    (:func:`sphere_rows`)."""
 
     position: np.ndarray
     velocity: np.ndarray
     spin: np.ndarray
     acc: np.ndarray
     ang: np.ndarray
+    rows: np.ndarray  # (N, _fast_kernel.M_COLUMNS), one row per sphere
+
+
+def sphere_rows(radius, position, velocity, spin):
+    """(Motion, radius, loads): the per-sphere arrays of the compiled loops as column views of
+    two arrays with one row per sphere, rather than ten arrays of their own. ``Motion.rows``
+    holds position, velocity, spin, the two accelerations (zero) and the radius; ``loads`` is
+    (force, torque, dashpot, their rows): the contact force and torque and the dashpots'
+    shares, zero (_fast_kernel: M_* and F_* columns).
+
+    What a contact reads of a sphere then lies in one row of the one, and what it adds in one
+    row of the other. Where the spheres' data outgrows the L3 cache that matters: the contact
+    pass of the settled 64 000 bed takes 13-15 % less time than with ten arrays, the 8000 bed's
+    the same (docs/engines.md#settled-bed-bench-all-four-engines). The kick, the drift and
+    the contact loop index the rows themselves (numba compiles a view's strided indexing into
+    code a quarter slower: measured on the kick); the views serve Python and the bonds. Only
+    the layout changes, not a number."""
+    k = _kernels()
+    n = radius.shape[0]
+    state, loads = np.zeros((n, k.M_COLUMNS)), np.zeros((n, k.F_COLUMNS))
+    motion = Motion(*(state[:, c:c + 3] for c in (k.M_POSITION, k.M_VELOCITY, k.M_SPIN,
+                                                   k.M_ACC, k.M_ANG)), state)
+    motion.position[:], motion.velocity[:], motion.spin[:] = position, velocity, spin
+    state[:, k.M_RADIUS] = radius
+    return motion, state[:, k.M_RADIUS], (loads[:, k.F_FORCE:k.F_TORQUE],
+                                          loads[:, k.F_TORQUE:k.F_DASHPOT],
+                                          loads[:, k.F_DASHPOT:], loads)
 
 
 class Inertia(NamedTuple):
@@ -405,19 +433,18 @@ def evaluate(
     elif history.neighbours is not neighbours:
         history, (deleted_t, deleted_r) = carry_history(history, neighbours)
     n = system.n_spheres
-    force, torque, reported = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-    dashpot = np.zeros((n, 12))
+    # the velocity arrays hold the half-step velocities (derived=False below)
+    motion, radius, (force, torque, dashpot, load_rows) = sphere_rows(system.radius, position,
+                                                                      velocity, spin)
+    reported = np.zeros((n, 3))
     candidates = _Candidates()
     candidates.fit(neighbours.key.size)
     k = _kernels()
     sums = np.zeros(k.S_SIZE)
-    half = np.ascontiguousarray(velocity, dtype=np.float64)
-    half_spin = np.ascontiguousarray(spin, dtype=np.float64)
-    motion = Motion(np.ascontiguousarray(position, dtype=np.float64), half, half_spin,
-                    np.zeros_like(half), np.zeros_like(half_spin))
     constants, state, table = _bond_arrays(system, motion.position, bond_state)
-    loads_on = (force, torque, dashpot, reported, sums)
-    k.contact_forces(_candidates(neighbours, system), _bodies(system), system.law, motion,
+    loads_on = (force, torque, dashpot, reported, sums, load_rows)
+    bodies = _bodies(system)._replace(radius=radius)
+    k.contact_forces(_candidates(neighbours, system), bodies, system.law, motion,
                      False, float(dt), history.rows, history.touching, state.intact, loads_on,
                      True, candidates.tables)
     if system.bonds is not None:
@@ -510,13 +537,11 @@ class Driver:
         n = system.n_spheres
         self.system = system
         self.dt = float(dt)
-        self.position, self.velocity, self.spin = (
-            np.array(a, dtype=np.float64, order="C") for a in (position, velocity, spin)
-        )
-        self.acc, self.ang = np.zeros((n, 3)), np.zeros((n, 3))
-        self.force, self.torque, self.reported = (np.zeros((n, 3)) for _ in range(3))
-        self.dashpot = np.zeros((n, 12))  # the dashpots' share of force and torque
-        self.bodies = _bodies(system)
+        self.motion, radius, (self.force, self.torque, self.dashpot, load_rows) = sphere_rows(
+            system.radius, position, velocity, spin)
+        self.position, self.velocity, self.spin, self.acc, self.ang = self.motion[:5]
+        self.reported = np.zeros((n, 3))
+        self.bodies = _bodies(system)._replace(radius=radius)
         self.applied = np.zeros((n, 3))
         self.gravity = np.ascontiguousarray(system.gravity, dtype=np.float64)
         fixed = np.ascontiguousarray(system.fixed, dtype=bool)
@@ -524,10 +549,10 @@ class Driver:
         self.inertia = Inertia(system.mass, system.inertial_mass, system.inertial_inertia,
                                np.where(fixed, 0.0, 1.0 / system.inertial_mass),
                                np.where(fixed, 0.0, 1.0 / system.inertial_inertia), fixed)
-        self.motion = Motion(self.position, self.velocity, self.spin, self.acc, self.ang)
         self.sums, self.out, self.ledger = np.zeros(k.S_SIZE), np.zeros(k.O_SIZE), np.zeros(
             k.L_SIZE)
-        self.loads_on = (self.force, self.torque, self.dashpot, self.reported, self.sums)
+        self.loads_on = (self.force, self.torque, self.dashpot, self.reported, self.sums,
+                         load_rows)
         self.global_damping = (float(system.local_damping), float(system.viscous_damping))
         self.skin_m, self.reach_m = float(skin_m), float(reach_m)
         self.rebuild_squared = (0.5 * self.skin_m) ** 2
@@ -559,7 +584,8 @@ class Driver:
     def _build(self) -> NeighbourList:
         s = self.system
         return build_neighbour_list(
-            self.position, s.radius, s.wall_point, s.wall_normal, self.reach_m, self.skin_m
+            np.ascontiguousarray(self.position), s.radius, s.wall_point, s.wall_normal,
+            self.reach_m, self.skin_m
         )
 
     def rebuild(self):
