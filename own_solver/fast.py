@@ -224,9 +224,10 @@ def sphere_rows(radius, position, velocity, spin):
     shares, zero (_fast_kernel: M_* and F_* columns).
 
     What a contact reads of a sphere then lies in one row of the one, and what it adds in one
-    row of the other. Where the spheres' data outgrows the L3 cache that matters: the contact
-    pass of the settled 64 000 bed takes 13-15 % less time than with ten arrays, the 8000 bed's
-    the same (docs/engines.md#settled-bed-bench-all-four-engines). The kick, the drift and
+    row of the other. That matters most where the spheres' data outgrows the L3 cache: against
+    ten arrays, a step of the settled 64 000 bed takes 11 % less time (its contact pass a fifth
+    less), the 8000 bed's about 5 % less, the 1000 bed's the same
+    (docs/engines.md#settled-bed-bench-all-four-engines). The kick, the drift and
     the contact loop index the rows themselves (numba compiles a view's strided indexing into
     code a quarter slower: measured on the kick); the views serve Python and the bonds. Only
     the layout changes, not a number."""
