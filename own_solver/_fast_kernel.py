@@ -228,10 +228,10 @@ H_NORMAL, H_FORCE, H_K_T, H_MOMENT, H_T_ENERGY, H_R_ENERGY, H_COLUMNS = 0, 3, 6,
     L_SIZE,
 ) = range(18)
 #: columns of the two per-sphere arrays of a run (fast.sphere_rows, one row per sphere):
-#: Motion.rows, whose column views are the Motion arrays (and Bodies.radius), and the loads'
-#: rows (loads_on[5]), whose views are the contact force, torque and the dashpots' shares. The
-#: compiled loops index these (numba compiles a view's strided indexing into slower code);
-#: the views are for Python and the bonds
+#: Motion.rows, whose column views are the Motion arrays and which holds the radii, and the
+#: loads' rows (loads_on[5]), whose views are the contact force, torque and the dashpots'
+#: shares. The compiled loops index these (numba compiles a view's strided indexing into
+#: slower code); the views are for Python and the bonds
 M_POSITION, M_VELOCITY, M_SPIN, M_ACC, M_ANG, M_RADIUS, M_COLUMNS = 0, 3, 6, 9, 12, 15, 16
 F_FORCE, F_TORQUE, F_DASHPOT, F_COLUMNS = 0, 3, 6, 18
 #: entries of ``out`` (kick): global damping power, external power, largest squared

@@ -180,9 +180,9 @@ def build_neighbour_list(
 
 
 class Bodies(NamedTuple):
-    """The per-body arrays of the mixing rules (spheres 0..N−1, walls N..N+W−1) and the walls."""
+    """The per-body arrays of the mixing rules (spheres 0..N−1, walls N..N+W−1) and the walls
+    (the spheres' radii are in Motion.rows)."""
 
-    radius: np.ndarray  # (N,)
     inverse_radius: np.ndarray  # (N+W,)
     inverse_mass: np.ndarray
     true_inverse_mass: np.ndarray
@@ -217,7 +217,7 @@ class Motion(NamedTuple):
 
 
 def sphere_rows(radius, position, velocity, spin):
-    """(Motion, radius, loads): the per-sphere arrays of the compiled loops as column views of
+    """(Motion, loads): the per-sphere arrays of the compiled loops as column views of
     two arrays with one row per sphere, rather than ten arrays of their own. ``Motion.rows``
     holds position, velocity, spin, the two accelerations (zero) and the radius; ``loads`` is
     (force, torque, dashpot, their rows): the contact force and torque and the dashpots'
@@ -238,9 +238,8 @@ def sphere_rows(radius, position, velocity, spin):
                                                    k.M_ACC, k.M_ANG)), state)
     motion.position[:], motion.velocity[:], motion.spin[:] = position, velocity, spin
     state[:, k.M_RADIUS] = radius
-    return motion, state[:, k.M_RADIUS], (loads[:, k.F_FORCE:k.F_TORQUE],
-                                          loads[:, k.F_TORQUE:k.F_DASHPOT],
-                                          loads[:, k.F_DASHPOT:], loads)
+    return motion, (loads[:, k.F_FORCE:k.F_TORQUE], loads[:, k.F_TORQUE:k.F_DASHPOT],
+                    loads[:, k.F_DASHPOT:], loads)
 
 
 class Inertia(NamedTuple):
@@ -257,7 +256,6 @@ class Inertia(NamedTuple):
 
 def _bodies(system: System) -> Bodies:
     return Bodies(
-        system.radius,
         system.body_inverse_radius,
         system.body_inverse_mass,
         system.body_true_inverse_mass,
@@ -435,8 +433,8 @@ def evaluate(
         history, (deleted_t, deleted_r) = carry_history(history, neighbours)
     n = system.n_spheres
     # the velocity arrays hold the half-step velocities (derived=False below)
-    motion, radius, (force, torque, dashpot, load_rows) = sphere_rows(system.radius, position,
-                                                                      velocity, spin)
+    motion, (force, torque, dashpot, load_rows) = sphere_rows(system.radius, position, velocity,
+                                                              spin)
     reported = np.zeros((n, 3))
     candidates = _Candidates()
     candidates.fit(neighbours.key.size)
@@ -444,8 +442,7 @@ def evaluate(
     sums = np.zeros(k.S_SIZE)
     constants, state, table = _bond_arrays(system, motion.position, bond_state)
     loads_on = (force, torque, dashpot, reported, sums, load_rows)
-    bodies = _bodies(system)._replace(radius=radius)
-    k.contact_forces(_candidates(neighbours, system), bodies, system.law, motion,
+    k.contact_forces(_candidates(neighbours, system), _bodies(system), system.law, motion,
                      False, float(dt), history.rows, history.touching, state.intact, loads_on,
                      True, candidates.tables)
     if system.bonds is not None:
@@ -538,11 +535,11 @@ class Driver:
         n = system.n_spheres
         self.system = system
         self.dt = float(dt)
-        self.motion, radius, (self.force, self.torque, self.dashpot, load_rows) = sphere_rows(
+        self.motion, (self.force, self.torque, self.dashpot, load_rows) = sphere_rows(
             system.radius, position, velocity, spin)
         self.position, self.velocity, self.spin, self.acc, self.ang = self.motion[:5]
         self.reported = np.zeros((n, 3))
-        self.bodies = _bodies(system)._replace(radius=radius)
+        self.bodies = _bodies(system)
         self.applied = np.zeros((n, 3))
         self.gravity = np.ascontiguousarray(system.gravity, dtype=np.float64)
         fixed = np.ascontiguousarray(system.fixed, dtype=bool)
