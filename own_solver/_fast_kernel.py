@@ -779,6 +779,41 @@ def applied_forces(t, applied_loads):
             applied[sphere[l], a] += value * direction[l, a]
 
 
+@njit(**_INLINE)
+def _drifted(rows, s, a, velocity, acc, reference, dt):
+    """integrator.half_kick then drift of sphere s's position along axis a, in place; returns
+    the squared displacement along a since ``reference``."""
+    x = drift_by(rows[s, M_POSITION + a], half_kick(velocity, acc, dt), dt)
+    rows[s, M_POSITION + a] = x
+    d = x - reference[s, a]
+    return d * d
+
+
+@njit(**_INLINE)
+def _dashpot_powers(loads, s, a, v, w):
+    """The powers along axis a of sphere s's dashpot shares at its new velocities (F·v + T·ω:
+    the contact dashpots', the sliding dashpots'), the shares zeroed for the next evaluation."""
+    damping = loads[s, F_DASHPOT + a] * v + loads[s, F_DASHPOT + 3 + a] * w
+    sliding = loads[s, F_DASHPOT + 6 + a] * v + loads[s, F_DASHPOT + 9 + a] * w
+    loads[s, F_DASHPOT + a] = 0.0
+    loads[s, F_DASHPOT + 3 + a] = 0.0
+    loads[s, F_DASHPOT + 6 + a] = 0.0
+    loads[s, F_DASHPOT + 9 + a] = 0.0
+    return damping, sliding
+
+
+@njit(**_INLINE)
+def _kicked(rows, loads, s, a, v, w, an, bn):
+    """The closing half kick's velocities and the new accelerations along axis a into sphere
+    s's row, its contact accumulators zeroed for the next evaluation."""
+    rows[s, M_VELOCITY + a] = v
+    rows[s, M_SPIN + a] = w
+    rows[s, M_ACC + a] = an
+    rows[s, M_ANG + a] = bn
+    loads[s, F_FORCE + a] = 0.0
+    loads[s, F_TORQUE + a] = 0.0
+
+
 @njit(**_JIT)
 def drift(rows, reference, dt):
     """integrator.half_kick then drift, positions only, in place; returns the largest squared
@@ -787,11 +822,8 @@ def drift(rows, reference, dt):
     for s in range(rows.shape[0]):
         moved = 0.0
         for a in range(3):
-            v = half_kick(rows[s, M_VELOCITY + a], rows[s, M_ACC + a], dt)
-            x = drift_by(rows[s, M_POSITION + a], v, dt)
-            rows[s, M_POSITION + a] = x
-            d = x - reference[s, a]
-            moved += d * d
+            moved += _drifted(rows, s, a, rows[s, M_VELOCITY + a], rows[s, M_ACC + a], reference,
+                              dt)
         largest = max(largest, moved)
     return largest
 
@@ -852,27 +884,15 @@ def kick(dt, fuse_drift, motion, loads_on, inertia, gravity, applied, has_loads,
             w = half_kick(wh, bn, dt)
             p_force += damp_f * v
             p_torque += damp_t * w
-            p_dash += loads[s, F_DASHPOT + a] * v + loads[s, F_DASHPOT + 3 + a] * w
-            p_slide += loads[s, F_DASHPOT + 6 + a] * v + loads[s, F_DASHPOT + 9 + a] * w
-            loads[s, F_DASHPOT + a] = 0.0
-            loads[s, F_DASHPOT + 3 + a] = 0.0
-            loads[s, F_DASHPOT + 6 + a] = 0.0
-            loads[s, F_DASHPOT + 9 + a] = 0.0
+            damping, sliding = _dashpot_powers(loads, s, a, v, w)
+            p_dash += damping
+            p_slide += sliding
             if has_loads:
                 p_external += applied[s, a] * v
-            x = rows[s, M_POSITION + a]
-            check += x + v + w
-            rows[s, M_VELOCITY + a] = v
-            rows[s, M_SPIN + a] = w
-            rows[s, M_ACC + a] = an
-            rows[s, M_ANG + a] = bn
-            loads[s, F_FORCE + a] = 0.0
-            loads[s, F_TORQUE + a] = 0.0
+            check += rows[s, M_POSITION + a] + v + w
+            _kicked(rows, loads, s, a, v, w, an, bn)
             if fuse_drift:
-                x = drift_by(x, half_kick(v, an, dt), dt)
-                rows[s, M_POSITION + a] = x
-                d = x - reference[s, a]
-                moved += d * d
+                moved += _drifted(rows, s, a, v, an, reference, dt)
         largest = max(largest, moved)
     out[O_GLOBAL] = p_force + p_torque
     out[O_EXTERNAL] = p_external
@@ -914,26 +934,14 @@ def _kick_blocks(first, last, dt, fuse_drift, motion, loads_on, inertia, gravity
                 bn = loads[s, F_TORQUE + a] * inv_i
                 v = half_kick(vh, an, dt)
                 w = half_kick(wh, bn, dt)
-                p_dash += loads[s, F_DASHPOT + a] * v + loads[s, F_DASHPOT + 3 + a] * w
-                p_slide += loads[s, F_DASHPOT + 6 + a] * v + loads[s, F_DASHPOT + 9 + a] * w
-                loads[s, F_DASHPOT + a] = 0.0
-                loads[s, F_DASHPOT + 3 + a] = 0.0
-                loads[s, F_DASHPOT + 6 + a] = 0.0
-                loads[s, F_DASHPOT + 9 + a] = 0.0
-                x = rows[s, M_POSITION + a]
-                y = x + v + w
+                damping, sliding = _dashpot_powers(loads, s, a, v, w)
+                p_dash += damping
+                p_slide += sliding
+                y = rows[s, M_POSITION + a] + v + w
                 bad |= y - y != 0.0  # inf or nan
-                rows[s, M_VELOCITY + a] = v
-                rows[s, M_SPIN + a] = w
-                rows[s, M_ACC + a] = an
-                rows[s, M_ANG + a] = bn
-                loads[s, F_FORCE + a] = 0.0
-                loads[s, F_TORQUE + a] = 0.0
+                _kicked(rows, loads, s, a, v, w, an, bn)
                 if fuse_drift:
-                    x = drift_by(x, half_kick(v, an, dt), dt)
-                    rows[s, M_POSITION + a] = x
-                    d = x - reference[s, a]
-                    moved += d * d
+                    moved += _drifted(rows, s, a, v, an, reference, dt)
             largest = largest if largest >= moved else moved
         blocks[block, K_DAMPING] = p_dash
         blocks[block, K_FRICTION] = p_slide
